@@ -1,0 +1,121 @@
+"""Seeded random instances with the original benchmark's distributions.
+
+REFERENCE.md section 2 (the original evaluate.py): for map size M, every UAV's speed is drawn
+uniformly from {10, 15, 30}; each target has integer ``x, y = randint(1, M) - M/2`` (the depot
+is at (0, 0)), reward ``randint(1, 10)`` and service time ``randint(5, 30)``, bounds inclusive;
+``T_max = M / 15``.
+
+etop draws them with ``numpy.random.default_rng(seed)`` (PCG64, identical on every platform) in
+this order: K speeds, then n values each of x, y, reward, service.
+
+Named suites: ``small``, ``medium`` and ``large`` hold 10 instances each, ``<scale>-00`` to
+``<scale>-09``, where instance i of a scale uses seed ``SUITE_SEED_BASE[scale] + i``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from etop.errors import EtopError
+from etop.instance import Instance
+
+
+@dataclass(frozen=True)
+class Scale:
+    num_uavs: int
+    num_targets: int
+    map_size: float
+
+    @property
+    def tmax(self) -> float:
+        return self.map_size / 15
+
+
+SCALES: dict[str, Scale] = {
+    "small": Scale(5, 30, 5000),
+    "medium": Scale(10, 60, 10000),
+    "large": Scale(15, 90, 15000),
+}
+
+SPEED_CHOICES = (10.0, 15.0, 30.0)
+
+#: Seed of instance ``<scale>-00``; instance i uses base + i.
+SUITE_SEED_BASE = {"small": 1000, "medium": 2000, "large": 3000}
+
+SUITE_SIZE = 10
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A named list of generated instances: ``scale`` distributions, seeds base..base+size-1,
+    T_max multiplied by ``tmax_factor``."""
+
+    name: str
+    scale: str
+    seed_base: int
+    size: int = SUITE_SIZE
+    tmax_factor: float = 1.0
+
+
+SUITES: dict[str, Suite] = {
+    scale: Suite(scale, scale, SUITE_SEED_BASE[scale]) for scale in SCALES
+}
+
+
+def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None = None,
+             num_targets: int | None = None, map_size: float | None = None,
+             tmax: float | None = None, name: str | None = None) -> Instance:
+    """One random instance of ``scale`` ("small", "medium", "large"), any field overridable.
+
+    ``tmax`` defaults to ``map_size / 15``. Raises :class:`EtopError` for an unknown scale or
+    invalid sizes.
+    """
+    if scale not in SCALES:
+        raise EtopError(f"unknown scale {scale!r}; choose one of {', '.join(SCALES)}")
+    base = SCALES[scale]
+    K = base.num_uavs if num_uavs is None else int(num_uavs)
+    n = base.num_targets if num_targets is None else int(num_targets)
+    M = base.map_size if map_size is None else float(map_size)
+    if K < 1:
+        raise EtopError(f"num_uavs is {K}, expected >= 1")
+    if n < 0:
+        raise EtopError(f"num_targets is {n}, expected >= 0")
+    if M < 2:
+        raise EtopError(f"map_size is {M:g}, expected >= 2")
+    rng = np.random.default_rng(seed)
+    speeds = rng.choice(np.array(SPEED_CHOICES), size=K)
+    high = int(M)
+    x = rng.integers(1, high, size=n, endpoint=True) - M / 2
+    y = rng.integers(1, high, size=n, endpoint=True) - M / 2
+    reward = rng.integers(1, 10, size=n, endpoint=True)
+    service = rng.integers(5, 30, size=n, endpoint=True)
+    return Instance(name=name or f"{scale}-seed{seed}", depot=(0.0, 0.0), x=x, y=y,
+                    reward=reward, service=service, speeds=speeds,
+                    tmax=M / 15 if tmax is None else tmax)
+
+
+def suite(name: str) -> list[Instance]:
+    """The instances of a named suite (see :data:`SUITES`), named ``<suite>-00`` ..."""
+    if name not in SUITES:
+        raise EtopError(f"unknown suite {name!r}; choose one of {', '.join(SUITES)}")
+    spec = SUITES[name]
+    instances = []
+    for i in range(spec.size):
+        instance = generate(spec.scale, spec.seed_base + i, name=f"{name}-{i:02d}")
+        if spec.tmax_factor != 1.0:
+            instance = instance.replace(tmax=instance.tmax * spec.tmax_factor)
+        instances.append(instance)
+    return instances
+
+
+def suite_instance(name: str) -> Instance:
+    """One suite member by its name, e.g. ``"small-03"``."""
+    suite_name, _, index = name.rpartition("-")
+    if suite_name not in SUITES or not index.isdigit():
+        raise EtopError(f"{name!r} is not a suite instance name such as 'small-03'")
+    members = suite(suite_name)
+    if int(index) >= len(members):
+        raise EtopError(f"suite {suite_name!r} has {len(members)} instances; no {name!r}")
+    return members[int(index)]

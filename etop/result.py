@@ -1,0 +1,100 @@
+"""The result record every method returns, and its JSON form."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from etop.errors import EtopError
+from etop.evaluate import evaluate
+from etop.instance import Instance
+from etop.plan import Plan, PlanLike, as_plan
+
+OPTIMAL = "optimal"  # the plan is proven optimal
+FEASIBLE = "feasible"  # a feasible plan, no proof (the method ended by its own rule)
+TIME_LIMIT = "time_limit"  # stopped by the time limit, with the best plan found
+NO_SOLUTION = "no_solution"  # no plan was found
+ERROR = "error"  # the method raised or returned an invalid plan; see ``message``
+STATUSES = (OPTIMAL, FEASIBLE, TIME_LIMIT, NO_SOLUTION, ERROR)
+
+JSON_KEYS = ("instance", "method", "params", "seed", "routes", "reward", "bound", "status",
+             "seconds", "history", "message")
+
+
+@dataclass
+class Result:
+    """One run of one method on one instance.
+
+    ``reward`` always comes from the evaluator (build results with :meth:`from_plan`).
+    ``bound`` is a valid upper bound on the optimum or None. ``seconds`` is the method's own
+    wall time. ``history`` holds ``[seconds, best_reward]`` pairs, one per iteration.
+    ``stats`` holds method-specific figures (gap, columns, cuts, ...) and is written under
+    the key ``stats`` of the JSON form.
+    """
+
+    instance: str
+    method: str
+    routes: list[list[int]]
+    reward: float
+    status: str
+    seconds: float = 0.0
+    bound: float | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+    seed: int | None = None
+    history: list[list[float]] = field(default_factory=list)
+    message: str = ""
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_plan(cls, instance: Instance, method: str, plan: PlanLike | None, status: str,
+                  **fields: Any) -> Result:
+        """A result whose reward the evaluator computes from ``plan`` (None: empty plan).
+
+        An infeasible plan turns the status into ``error`` with the first violation as message.
+        """
+        plan = Plan.empty(instance.num_uavs) if plan is None else as_plan(plan)
+        evaluation = evaluate(instance, plan)
+        if not evaluation.feasible:
+            status = ERROR
+            fields["message"] = f"invalid plan: {evaluation.violations[0].message}"
+        return cls(instance=instance.name, method=method, routes=plan.as_lists(),
+                   reward=evaluation.reward, status=status, **fields)
+
+    @property
+    def plan(self) -> Plan:
+        return Plan(self.routes)
+
+    @property
+    def gap(self) -> float | None:
+        """Relative gap ``(bound - reward) / bound`` (0 when bound is 0), or None."""
+        if self.bound is None:
+            return None
+        return 0.0 if self.bound <= 0 else max(0.0, (self.bound - self.reward) / self.bound)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        for key in ("reward", "bound", "seconds"):
+            value = data[key]
+            if isinstance(value, float) and not math.isfinite(value):
+                data[key] = None
+        return data
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), default=_json_default)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Result:
+        missing = [key for key in JSON_KEYS if key not in data]
+        if missing:
+            raise EtopError(f"result record lacks {', '.join(missing)}")
+        known = {key: data[key] for key in (*JSON_KEYS, "stats") if key in data}
+        return cls(**known)
+
+
+def _json_default(value: Any) -> Any:
+    """numpy scalars and arrays in params or stats."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

@@ -1,0 +1,93 @@
+"""Exhaustive test oracle for tiny instances (n <= 8, K <= 3): the exact optimum by brute force.
+
+Independent of etop's solvers: for every UAV and every subset of targets it finds the fastest
+order by dynamic programming over (subset, last target) (Held-Karp, exact), then tries every
+assignment of targets to UAVs or to nobody.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from etop import Instance
+
+
+def _fastest_orders(instance: Instance, k: int) -> tuple[list[float], list[list[int]]]:
+    """For UAV k: minimal route time and an order realising it, for every target subset mask."""
+    n = instance.n
+    travel = instance.dist / float(instance.speeds[k])
+    service = [0.0] + [float(t) for t in instance.service]
+    end = n + 1 if instance.end is not None else None
+    full = 1 << n
+    best = [[math.inf] * n for _ in range(full)]
+    parent = [[-1] * n for _ in range(full)]
+    for j in range(n):
+        best[1 << j][j] = travel[0, j + 1] + service[j + 1]
+    for mask in range(1, full):
+        for last in range(n):
+            time = best[mask][last]
+            if time == math.inf:
+                continue
+            for nxt in range(n):
+                if mask & (1 << nxt):
+                    continue
+                candidate = time + travel[last + 1, nxt + 1] + service[nxt + 1]
+                bigger = mask | (1 << nxt)
+                if candidate < best[bigger][nxt]:
+                    best[bigger][nxt] = candidate
+                    parent[bigger][nxt] = last
+    times = [0.0] + [math.inf] * (full - 1)
+    orders: list[list[int]] = [[] for _ in range(full)]
+    for mask in range(1, full):
+        for last in range(n):
+            time = best[mask][last]
+            if end is not None:
+                time += travel[last + 1, end]
+            if time < times[mask]:
+                times[mask] = time
+                order, m, node = [], mask, last
+                while node >= 0:
+                    order.append(node + 1)
+                    m, node = m ^ (1 << node), parent[m][node]
+                orders[mask] = order[::-1]
+    return times, orders
+
+
+def brute_force_optimum(instance: Instance) -> tuple[float, list[list[int]]]:
+    """The optimal reward and an optimal plan (target ids 1..n, one route per UAV)."""
+    n, K = instance.n, instance.num_uavs
+    assert n <= 8 and K <= 3, "the oracle is for tiny instances only"
+    limit = instance.tmax + instance.tolerance
+    fastest = [_fastest_orders(instance, k) for k in range(K)]
+    rewards = [float(r) for r in instance.reward]
+    best_reward, best_plan = 0.0, [[] for _ in range(K)]
+    for owners in itertools.product(range(K + 1), repeat=n):  # K means "not visited"
+        masks = [0] * K
+        for target, owner in enumerate(owners):
+            if owner < K:
+                masks[owner] |= 1 << target
+        if any(fastest[k][0][masks[k]] > limit for k in range(K)):
+            continue
+        reward = sum(rewards[t] for t, owner in enumerate(owners) if owner < K)
+        if reward > best_reward + 1e-9:
+            best_reward = reward
+            best_plan = [list(fastest[k][1][masks[k]]) for k in range(K)]
+    return best_reward, best_plan
+
+
+def random_tiny_instance(rng: np.random.Generator, name: str = "tiny") -> Instance:
+    """A random tiny instance: n <= 8, K <= 3, with equal speeds, unreachable targets and zero
+    service times appearing often."""
+    n = int(rng.integers(1, 9))
+    K = int(rng.integers(1, 4))
+    speeds = rng.choice([1.0, 1.5, 3.0], size=K) if rng.random() < 0.7 else np.full(K, 2.0)
+    x = rng.integers(-50, 51, size=n).astype(float)
+    y = rng.integers(-50, 51, size=n).astype(float)
+    reward = rng.integers(1, 11, size=n).astype(float)
+    service = (rng.integers(0, 15, size=n) if rng.random() < 0.7 else np.zeros(n)).astype(float)
+    tmax = float(rng.uniform(15, 90))
+    return Instance(name=name, depot=(0.0, 0.0), x=x, y=y, reward=reward, service=service,
+                    speeds=speeds, tmax=tmax)
