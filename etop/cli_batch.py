@@ -1,0 +1,5 @@
+"""Batch, report and benchmark subcommands (being written)."""
+
+
+def add_commands(subparsers) -> None:
+    return None
