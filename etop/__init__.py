@@ -4,6 +4,7 @@ Data flows one way: :class:`Instance` -> a solver (:func:`solve`) -> :class:`Pla
 :func:`evaluate` -> :class:`Result` -> report.
 """
 
+from etop.batch import run_batch
 from etop.errors import EtopError, InfeasiblePlanError
 from etop.evaluate import Evaluation, Violation, evaluate, evaluate_strict, route_time
 from etop.generator import SCALES, SUITES, generate, suite, suite_instance
@@ -40,6 +41,7 @@ __all__ = [
     "read_chao",
     "register",
     "route_time",
+    "run_batch",
     "save_instance",
     "save_plan",
     "solve",
