@@ -35,6 +35,8 @@ def greedy_routes(instance: Instance) -> list[list[int]]:
             if has_end:
                 after = path[1:]
                 added += travel[candidates][:, after].T - travel[before, after][:, None]
+                if not route:  # an unused UAV takes no time, not the direct depot-end leg
+                    added += travel[0, n + 1]
             elif route:
                 # Without an end point a target may also go between two route stops.
                 inner_before, inner_after = path[:-1], path[1:]
