@@ -1,0 +1,132 @@
+"""The shared decoder of GA and PSO: target ordering + K-1 cut points -> routes, population-wide.
+
+Encoding (REFERENCE.md section 3). An ordering of the n targets is given as a Lehmer code:
+digit ``i`` (0-based) lies in ``[0, n-1-i]`` and picks, from the targets not yet picked kept in
+increasing id order, the one at that index; missing trailing digits are 0 (the last digit is
+always 0, so GA stores only n-1). The K-1 cut points lie in ``[0, n]``; sorted, they split the
+ordering into K consecutive segments, segment k (0-based) for UAV k.
+
+Time model (etop's one, :mod:`etop.evaluate`). UAV k flies its segment in order from the depot;
+the time after target j is ``sum of legs d/s_k + sum of the service times t_i`` of every kept
+target up to j. "While they fit" means: a target is kept when the time after it (plus the last
+leg to the end point, when the instance has one) is within ``T_max``; the first target that does
+not fit ends the route, and it and the rest of the segment are dropped. This is the paper's
+"if the remaining time is less than t_i it cannot obtain r_i" read with a clock that only moves
+forward, and what the original GA and PSO fitness computes (their clocks keep running past the
+first failure, so no later target of the segment can score either). The test uses
+``T_max + tolerance / 2``: half the evaluator's slack, so summing in another order can never
+turn a kept route into one the evaluator rejects.
+
+The kernels are numba-compiled (``cache=True``): one call scores a whole population.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from etop.instance import Instance
+
+
+@dataclass(frozen=True)
+class Tables:
+    """An instance's numbers as contiguous arrays for the kernels (vertex 0 = depot).
+
+    ``travel`` (K, n+1, n+1) leg times; ``service`` and ``reward`` (n+1,) by vertex id;
+    ``end_leg`` (K, n+1) time of the last leg to the end point (zeros without one);
+    ``limit`` = tmax + tolerance / 2.
+    """
+
+    n: int
+    num_uavs: int
+    travel: np.ndarray
+    service: np.ndarray
+    reward: np.ndarray
+    end_leg: np.ndarray
+    limit: float
+
+    @classmethod
+    def of(cls, instance: Instance) -> Tables:
+        n, K = instance.n, instance.num_uavs
+        travel = np.ascontiguousarray(instance.travel_time[:, : n + 1, : n + 1], dtype=np.float64)
+        if instance.end is not None:
+            end_leg = np.ascontiguousarray(instance.travel_time[:, : n + 1, n + 1])
+        else:
+            end_leg = np.zeros((K, n + 1))
+        return cls(n=n, num_uavs=K, travel=travel.copy(),
+                   service=np.array(instance.service_with_depot[: n + 1]),
+                   reward=np.array(instance.reward_with_depot[: n + 1]),
+                   end_leg=end_leg.copy(), limit=instance.tmax + instance.tolerance / 2)
+
+
+@njit(cache=True)
+def orderings(codes: np.ndarray, n: int) -> np.ndarray:
+    """Lehmer codes (P, m) with m <= n -> orderings (P, n) of target ids 1..n.
+
+    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it.
+    """
+    population, m = codes.shape
+    out = np.empty((population, n), dtype=np.int64)
+    rest = np.empty(n, dtype=np.int64)
+    for p in range(population):
+        for i in range(n):
+            rest[i] = i + 1
+        size = n
+        for i in range(n):
+            pick = codes[p, i] if i < m else 0
+            out[p, i] = rest[pick]
+            size -= 1
+            for j in range(pick, size):
+                rest[j] = rest[j + 1]
+    return out
+
+
+@njit(cache=True)
+def _score(orders, cuts, travel, service, reward, end_leg, limit, kept):
+    population, n = orders.shape
+    num_uavs = travel.shape[0]
+    bounds = np.empty(num_uavs + 1, dtype=np.int64)
+    rewards = np.zeros(population)
+    for p in range(population):
+        bounds[0] = 0
+        bounds[1:num_uavs] = np.sort(cuts[p])
+        bounds[num_uavs] = n
+        total = 0.0
+        for k in range(num_uavs):
+            clock = 0.0
+            previous = 0
+            stopped = False
+            for position in range(bounds[k], bounds[k + 1]):
+                target = orders[p, position]
+                if not stopped:
+                    clock += travel[k, previous, target] + service[target]
+                    stopped = clock + end_leg[k, target] > limit
+                if stopped:
+                    kept[p, position] = False
+                else:
+                    kept[p, position] = True
+                    total += reward[target]
+                    previous = target
+        rewards[p] = total
+    return rewards
+
+
+def score(tables: Tables, orders: np.ndarray, cuts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rewards (P,) and kept flags (P, n) of orderings (P, n) split by cut points (P, K-1).
+
+    ``kept[p, i]`` tells whether the target at position i of ordering p is in a route.
+    """
+    kept = np.empty(orders.shape, dtype=np.bool_)
+    cuts = np.ascontiguousarray(cuts, dtype=np.int64).reshape(orders.shape[0], -1)
+    rewards = _score(orders, cuts, tables.travel, tables.service, tables.reward,
+                     tables.end_leg, tables.limit, kept)
+    return rewards, kept
+
+
+def routes(order: np.ndarray, cuts: np.ndarray, kept: np.ndarray) -> list[list[int]]:
+    """One individual's plan: the kept targets of each UAV's segment, in order."""
+    bounds = [0, *sorted(int(c) for c in cuts), len(order)]
+    return [[int(t) for t, keep in zip(order[lo:hi], kept[lo:hi], strict=True) if keep]
+            for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
