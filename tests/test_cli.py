@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,9 +13,11 @@ import etop
 ETOP = [sys.executable, "-c", "import sys; from etop.cli import main; sys.exit(main())"]
 
 
-def run(*args, cwd=None):
-    return subprocess.run([*ETOP, *map(str, args)], capture_output=True, text=True, cwd=cwd,
-                          timeout=120)
+def run(*args):
+    # Run away from the checkout: its etop/ folder on sys.path would shadow the installed
+    # package, which also holds etop.models and etop.heuristics.
+    return subprocess.run([*ETOP, *map(str, args)], capture_output=True, text=True,
+                          cwd=tempfile.gettempdir(), timeout=120)
 
 
 @pytest.fixture(scope="module")
