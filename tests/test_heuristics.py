@@ -1,0 +1,178 @@
+"""GA, ACO and PSO: feasibility and optimality bounds on random instances, reproducibility,
+parameter validation, the shared decoder against a per-route recomputation, histories."""
+
+import numpy as np
+import pytest
+from etop.heuristics import decode
+from etop.heuristics.aco import heuristic_matrix
+from oracle import brute_force_optimum, random_tiny_instance
+
+import etop
+from etop import EtopError, evaluate
+
+#: Tiny budgets: the tests check behaviour, not quality.
+BUDGETS = {
+    "ga": {"pop_size": 10, "max_generations": 15},
+    "aco": {"groups": 6, "iterations": 4},
+    "pso": {"particles": 8, "iterations": 15},
+}
+METHODS = sorted(BUDGETS)
+
+
+def tiny_instances(count, seed):
+    rng = np.random.default_rng(seed)
+    return [random_tiny_instance(rng, name=f"tiny-{i}") for i in range(count)]
+
+
+def with_end_point(instance):
+    """The same targets with an end point that every non-empty route must reach (classic TOP)."""
+    return instance.replace(end=(10.0, -5.0), tmax=instance.tmax * 1.5)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_plans_are_feasible_and_never_beat_the_optimum(method):
+    for index, instance in enumerate(tiny_instances(25, seed=11)):
+        optimum, _ = brute_force_optimum(instance)
+        result = etop.solve(instance, method, seed=index, **BUDGETS[method])
+        evaluation = evaluate(instance, result.routes)
+        assert evaluation.feasible, (instance, result.routes, evaluation.violations)
+        assert result.status == "feasible"
+        assert result.reward == evaluation.reward <= optimum + 1e-9
+        # The method's own best (its history) is what the evaluator gives its plan.
+        assert result.history[-1][1] == pytest.approx(result.reward)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_plans_are_feasible_with_an_end_point_and_on_generated_instances(method):
+    cases = [with_end_point(i) for i in tiny_instances(8, seed=5)]
+    cases += [etop.generate("small", seed) for seed in range(3)]
+    cases.append(etop.generate("small", 9, num_targets=0))
+    cases.append(etop.generate("small", 8, num_uavs=1, num_targets=7))
+    for index, instance in enumerate(cases):
+        result = etop.solve(instance, method, seed=index, **BUDGETS[method])
+        assert evaluate(instance, result.routes).feasible, (instance, result.routes)
+        assert result.status == "feasible"
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_same_seed_same_plan(method):
+    instance = etop.generate("small", 4)
+    runs = [etop.solve(instance, method, seed=seed, **BUDGETS[method]) for seed in (7, 7, 8)]
+    assert runs[0].routes == runs[1].routes
+    assert [b for _, b in runs[0].history] == [b for _, b in runs[1].history]
+    assert runs[2].seed == 8
+
+
+def test_different_seeds_give_different_plans():
+    instance = etop.generate("small", 4)
+    for method in METHODS:
+        plans = {str(etop.solve(instance, method, seed=s, **BUDGETS[method]).routes)
+                 for s in range(4)}
+        assert len(plans) > 1, method
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_history_is_one_entry_per_iteration_and_non_decreasing(method):
+    instance = etop.generate("small", 2)
+    result = etop.solve(instance, method, seed=3, **BUDGETS[method])
+    history = np.array(result.history)
+    expected = {"ga": 15, "aco": 4, "pso": 15}[method]
+    assert history.shape == (expected, 2)
+    assert np.all(np.diff(history[:, 0]) >= 0)
+    assert np.all(np.diff(history[:, 1]) >= 0)
+
+
+def test_ga_stops_after_the_stall_limit():
+    instance = etop.generate("small", 1, num_targets=6)
+    result = etop.solve(instance, "ga", seed=0, stall_generations=5)
+    best = [b for _, b in result.history]
+    last_improvement = max(i for i in range(len(best)) if i == 0 or best[i] > best[i - 1])
+    assert len(best) == last_improvement + 1 + 5
+
+
+def test_time_limit_stops_early():
+    instance = etop.generate("small", 1)
+    result = etop.solve(instance, "pso", seed=0, time_limit=0.01, iterations=10**6)
+    assert result.status == "time_limit"
+    assert 0 < len(result.history) < 10**6
+    assert evaluate(instance, result.routes).feasible
+
+
+@pytest.mark.parametrize(("method", "params", "words"), [
+    ("ga", {"population": 10}, "no parameter 'population'"),
+    ("ga", {"pop_size": 1}, "below the minimum"),
+    ("ga", {"mutation_rate": 1.5}, "above the maximum"),
+    ("ga", {"pop_size": 2.5}, "expected int"),
+    ("aco", {"groups": 0}, "below the minimum"),
+    ("aco", {"ants": 3}, "no parameter 'ants'"),
+    ("pso", {"r1": -0.1}, "below the minimum"),
+    ("pso", {"iterations": "many"}, "not a valid int"),
+])
+def test_bad_parameters_raise(method, params, words):
+    with pytest.raises(EtopError, match=words):
+        etop.solve(etop.generate("small", 0), method, **params)
+
+
+def test_parameters_parse_from_text():
+    solver = etop.get_solver("ga")
+    assert solver.validate({"pop_size": "30"})["pop_size"] == 30
+    assert etop.get_solver("pso").validate({})["particles"] is None
+
+
+def per_route_decode(instance, order, cuts):
+    """Independent recomputation: split, then fly each route in plain Python, stopping at the
+    first target whose time (with the end leg, if any) would exceed tmax."""
+    bounds = [0, *sorted(cuts), len(order)]
+    plan = []
+    for k in range(instance.num_uavs):
+        route = []
+        for target in order[bounds[k]:bounds[k + 1]]:
+            trial = [*route, target]
+            if etop.route_time(instance, k, trial) > instance.tmax + instance.tolerance:
+                break
+            route = trial
+        plan.append(route)
+    return plan
+
+
+def lehmer(digits, n):
+    rest = list(range(1, n + 1))
+    return [rest.pop(d) for d in [*digits, *[0] * (n - len(digits))]]
+
+
+def test_decoder_matches_a_per_route_recomputation():
+    rng = np.random.default_rng(3)
+    cases = tiny_instances(30, seed=2) + [etop.generate("small", 1), etop.generate("large", 1)]
+    cases += [with_end_point(i) for i in tiny_instances(10, seed=4)]
+    for instance in cases:
+        n, K = instance.n, instance.num_uavs
+        tables = decode.Tables.of(instance)
+        population = 20
+        digits = np.stack([rng.integers(0, n - np.arange(n - 1)) for _ in range(population)]) \
+            if n > 1 else np.zeros((population, 0), dtype=np.int64)
+        cuts = rng.integers(0, n + 1, size=(population, K - 1))
+        orders = decode.orderings(digits, n)
+        rewards, kept = decode.score(tables, orders, cuts)
+        for p in range(population):
+            assert orders[p].tolist() == lehmer(digits[p].tolist(), n)
+            expected = per_route_decode(instance, orders[p].tolist(), cuts[p].tolist())
+            plan = decode.routes(orders[p], cuts[p], kept[p])
+            assert plan == expected
+            assert rewards[p] == pytest.approx(evaluate(instance, plan).reward)
+
+
+def test_aco_heuristic_is_the_papers_formula_and_stays_finite():
+    instance = etop.generate("small", 0)
+    h = heuristic_matrix(instance)
+    k, i, j = 2, 4, 7
+    expected = (instance.speeds[k] * instance.reward[j - 1]
+                / (instance.dist[i, j] * instance.service[j - 1]))
+    assert h[k, i, j] == pytest.approx(expected)
+    assert np.all(h[:, :, 0] == 0)
+    # Co-located targets on the depot with no service time: d = t = 0 everywhere.
+    degenerate = instance.replace(service=np.zeros(instance.n), x=np.zeros(instance.n),
+                                  y=np.zeros(instance.n))
+    h = heuristic_matrix(degenerate)
+    assert np.isfinite(h).all() and np.all(h[:, :, 1:] > 0)
+    result = etop.solve(degenerate, "aco", seed=1, **BUDGETS["aco"])
+    assert result.reward == degenerate.total_reward
