@@ -41,13 +41,14 @@ from etop.solvers import Param, Solver
 
 
 @njit(cache=True)
-def _construct(weights, travel, service, reward, end_leg, limit, draws, paths, lengths, gains):
+def _construct(weights, dist, speeds, service, reward, end_dist, limit, draws, paths, lengths,
+               gains):
     """Fill ``paths`` (ants, n), ``lengths`` and ``gains`` (ant rewards) for one iteration.
 
     Ant ``g * K + k`` is ant k of group g; ``draws`` (groups, K, n+1) are its uniforms.
     """
     groups, num_types, _ = draws.shape
-    n = travel.shape[1] - 1
+    n = dist.shape[0] - 1
     visited = np.zeros(n + 1, dtype=np.bool_)
     for g in range(groups):
         visited[:] = False
@@ -55,6 +56,7 @@ def _construct(weights, travel, service, reward, end_leg, limit, draws, paths, l
         for k in range(num_types):
             ant = g * num_types + k
             current, clock, count, total = 0, 0.0, 0, 0.0
+            speed = speeds[k]
             for step in range(n + 1):
                 if remaining == 0:
                     break
@@ -80,8 +82,8 @@ def _construct(weights, travel, service, reward, end_leg, limit, draws, paths, l
                             if rank == 0:
                                 break
                             rank -= 1
-                after = clock + travel[k, current, choice] + service[choice]
-                if after + end_leg[k, choice] > limit:
+                after = clock + dist[current, choice] / speed + service[choice]
+                if after + end_dist[choice] / speed > limit:
                     break
                 clock = after
                 visited[choice] = True
@@ -145,8 +147,8 @@ def solve_aco(instance: Instance, *, seed: int | None = None, time_limit: float 
     for _ in range(iterations):
         weights = (pheromone if alpha == 1.0 else pheromone**alpha) * attraction
         draws = rng.random((groups, K, n + 1))
-        _construct(weights, tables.travel, tables.service, tables.reward, tables.end_leg,
-                   tables.limit, draws, paths, lengths, gains)
+        _construct(weights, tables.dist, tables.speeds, tables.service, tables.reward,
+                   tables.end_dist, tables.limit, draws, paths, lengths, gains)
         per_ant = gains.reshape(groups, K)
         group_reward = per_ant.sum(axis=1)
         top = int(np.argmax(group_reward))

@@ -34,38 +34,37 @@ from etop.instance import Instance
 class Tables:
     """An instance's numbers as contiguous arrays for the kernels (vertex 0 = depot).
 
-    ``travel`` (K, n+1, n+1) leg times; ``service`` and ``reward`` (n+1,) by vertex id;
-    ``end_leg`` (K, n+1) time of the last leg to the end point (zeros without one);
-    ``limit`` = tmax + tolerance / 2.
+    ``dist`` (n+1, n+1) distances; ``speeds`` (K,); ``service`` and ``reward`` (n+1,) by vertex
+    id; ``end_dist`` (n+1,) distance to the end point (zeros without one); ``limit`` = tmax +
+    tolerance / 2. Kernels compute a leg as ``dist / speed``, exactly the evaluator's value, and
+    keep the small distance matrix (not K of them) in cache.
     """
 
-    n: int
-    num_uavs: int
-    travel: np.ndarray
+    dist: np.ndarray
+    speeds: np.ndarray
     service: np.ndarray
     reward: np.ndarray
-    end_leg: np.ndarray
+    end_dist: np.ndarray
     limit: float
 
     @classmethod
     def of(cls, instance: Instance) -> Tables:
-        n, K = instance.n, instance.num_uavs
-        travel = np.ascontiguousarray(instance.travel_time[:, : n + 1, : n + 1], dtype=np.float64)
-        if instance.end is not None:
-            end_leg = np.ascontiguousarray(instance.travel_time[:, : n + 1, n + 1])
-        else:
-            end_leg = np.zeros((K, n + 1))
-        return cls(n=n, num_uavs=K, travel=travel.copy(),
+        n = instance.n
+        end_dist = (instance.dist[: n + 1, n + 1] if instance.end is not None
+                    else np.zeros(n + 1))
+        return cls(dist=np.array(instance.dist[: n + 1, : n + 1]),
+                   speeds=np.array(instance.speeds),
                    service=np.array(instance.service_with_depot[: n + 1]),
                    reward=np.array(instance.reward_with_depot[: n + 1]),
-                   end_leg=end_leg.copy(), limit=instance.tmax + instance.tolerance / 2)
+                   end_dist=np.array(end_dist), limit=instance.tmax + instance.tolerance / 2)
 
 
 @njit(cache=True)
 def orderings(codes: np.ndarray, n: int) -> np.ndarray:
     """Lehmer codes (P, m) with m <= n -> orderings (P, n) of target ids 1..n.
 
-    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it.
+    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it. A plain
+    shift of the remaining ids measured faster here than a Fenwick tree for n up to ~100.
     """
     population, m = codes.shape
     out = np.empty((population, n), dtype=np.int64)
@@ -73,36 +72,41 @@ def orderings(codes: np.ndarray, n: int) -> np.ndarray:
     for p in range(population):
         for i in range(n):
             rest[i] = i + 1
-        size = n
         for i in range(n):
             pick = codes[p, i] if i < m else 0
             out[p, i] = rest[pick]
-            size -= 1
-            for j in range(pick, size):
+            for j in range(pick, n - 1 - i):
                 rest[j] = rest[j + 1]
     return out
 
 
 @njit(cache=True)
-def _score(orders, cuts, travel, service, reward, end_leg, limit, kept):
+def _score(orders, cuts, dist, speeds, service, reward, end_dist, limit, kept):
     population, n = orders.shape
-    num_uavs = travel.shape[0]
+    num_uavs = speeds.shape[0]
     bounds = np.empty(num_uavs + 1, dtype=np.int64)
     rewards = np.zeros(population)
     for p in range(population):
+        # Insertion sort of the cut points into bounds[1:K] (K is small; no allocation).
         bounds[0] = 0
-        bounds[1:num_uavs] = np.sort(cuts[p])
+        for c in range(num_uavs - 1):
+            value, slot = cuts[p, c], c + 1
+            while slot > 1 and bounds[slot - 1] > value:
+                bounds[slot] = bounds[slot - 1]
+                slot -= 1
+            bounds[slot] = value
         bounds[num_uavs] = n
         total = 0.0
         for k in range(num_uavs):
+            speed = speeds[k]
             clock = 0.0
             previous = 0
             stopped = False
             for position in range(bounds[k], bounds[k + 1]):
                 target = orders[p, position]
                 if not stopped:
-                    clock += travel[k, previous, target] + service[target]
-                    stopped = clock + end_leg[k, target] > limit
+                    clock += dist[previous, target] / speed + service[target]
+                    stopped = clock + end_dist[target] / speed > limit
                 if stopped:
                     kept[p, position] = False
                 else:
@@ -120,8 +124,8 @@ def score(tables: Tables, orders: np.ndarray, cuts: np.ndarray) -> tuple[np.ndar
     """
     kept = np.empty(orders.shape, dtype=np.bool_)
     cuts = np.ascontiguousarray(cuts, dtype=np.int64).reshape(orders.shape[0], -1)
-    rewards = _score(orders, cuts, tables.travel, tables.service, tables.reward,
-                     tables.end_leg, tables.limit, kept)
+    rewards = _score(orders, cuts, tables.dist, tables.speeds, tables.service, tables.reward,
+                     tables.end_dist, tables.limit, kept)
     return rewards, kept
 
 

@@ -69,11 +69,11 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
         offspring = np.concatenate([np.where(swap, second, first), np.where(swap, first, second)])
         trial = np.concatenate([pop, offspring])
         # Mutation of parents and offspring, gene by gene.
-        mutate = rng.random(trial.shape) < mutation_rate
-        fresh = rng.integers(0, highs + 1, size=trial.shape)
-        trial = np.where(mutate, fresh, trial)
+        rows, cols = np.nonzero(rng.random(trial.shape) < mutation_rate)
+        trial[rows, cols] = (rng.random(rows.size) * (highs[cols] + 1)).astype(np.int64)
         trial_fit = np.concatenate([pop_fit, np.zeros(offspring.shape[0])])
-        changed = mutate.any(axis=1)
+        changed = np.zeros(trial.shape[0], dtype=bool)
+        changed[rows] = True
         changed[pop_size:] = True
         if changed.any():
             trial_fit[changed] = fitness(trial[changed])[0]

@@ -97,8 +97,10 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
             cols = np.floor(rng.random(rows.size) * dim).astype(np.int64)
             # Draws with replacement, as the code: a coordinate drawn twice gets one of its values.
             x[rows, cols] = rng.random(rows.size)
-            current = fitness(x)
-            update_bests()
+            # Only mutants can have changed fitness; the code re-scored the whole swarm.
+            if mutants.size:
+                current[mutants] = fitness(x[mutants])
+                update_bests()
         if offsets.size < swarm:
             if t % 2 == 0:
                 k = offsets.size // 2 + 1
@@ -112,8 +114,11 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
             target = guide
         else:
             target = gbest
-        v = w * v + c1 * r1 * (pbest - x) + c2 * r2 * (target - x)
-        x = np.clip(x + v, 0.0, 0.999)
+        v *= w
+        v += c1 * r1 * (pbest - x)
+        v += c2 * r2 * (target - x)
+        x += v
+        np.clip(x, 0.0, 0.999, out=x)
         current = fitness(x)
         update_bests()
         history.append([time.perf_counter() - start, gbest_fit])
