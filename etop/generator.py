@@ -10,6 +10,16 @@ this order: K speeds, then n values each of x, y, reward, service.
 
 Named suites: ``small``, ``medium`` and ``large`` hold 10 instances each, ``<scale>-00`` to
 ``<scale>-09``, where instance i of a scale uses seed ``SUITE_SEED_BASE[scale] + i``.
+
+Tight companion suites ``medium-tight`` and ``large-tight`` hold the same instances (same seeds)
+with T_max multiplied by 0.6 and 0.5. With the paper's T_max a good plan collects every target
+on most medium and all large instances, so their gaps say little. The factors were chosen by
+``benchmarks/measure_tight.py`` (exact solver, 5 s per instance): at these factors the exact
+solver's upper bound is below the total reward on 10/10 instances of each suite, i.e. every
+plan must leave reward uncollected (the best known plans leave at least 2.0 % of the total on
+medium-tight and 8.5 % on large-tight), while every target stays reachable alone by some UAV
+except on medium-tight-00. At 0.7 (medium) and 0.6 (large) the bound still equalled the total
+on 3/10 and 6/10 instances.
 """
 
 from __future__ import annotations
@@ -60,7 +70,9 @@ class Suite:
 
 
 SUITES: dict[str, Suite] = {
-    scale: Suite(scale, scale, SUITE_SEED_BASE[scale]) for scale in SCALES
+    **{scale: Suite(scale, scale, SUITE_SEED_BASE[scale]) for scale in SCALES},
+    "medium-tight": Suite("medium-tight", "medium", SUITE_SEED_BASE["medium"], tmax_factor=0.6),
+    "large-tight": Suite("large-tight", "large", SUITE_SEED_BASE["large"], tmax_factor=0.5),
 }
 
 
