@@ -1,0 +1,126 @@
+"""Gap reports from a hand-made results file whose gaps are computed by hand."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import pytest
+
+import etop
+from etop import EtopError, Result
+from etop.batch import read_results
+from etop.report import build_report, headline_rows, scale_of, write_report
+from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT
+
+
+def _run(instance, method, reward, status=FEASIBLE, seed=None, bound=None, seconds=1.0):
+    return Result(instance=instance, method=method, routes=[[]], reward=reward, status=status,
+                  seconds=seconds, bound=bound, seed=seed)
+
+
+#: small-00: exact proves 100.  small-01: best bound 80 (mip), not reached.
+#: small-02: no bound recorded -> the instance's reachable reward.  medium-00: mip's bound 200
+#: equals ortools' reward, so 200 is proven.
+RUNS = [
+    _run("small-00", "exact", 100, OPTIMAL, bound=100, seconds=3.0),
+    _run("small-00", "ga", 90, seed=0),
+    _run("small-00", "ga", 80, seed=1, seconds=2.0),
+    _run("small-01", "mip", 50, TIME_LIMIT, bound=80),
+    _run("small-01", "mip-loose", 45, TIME_LIMIT, bound=95),
+    _run("small-01", "ga", 60, seed=0),
+    _run("small-01", "ga", 40, seed=1),
+    _run("small-02", "ga", 70, seed=0),
+    _run("small-02", "ga", 0, ERROR, seed=1, seconds=50.0),
+    _run("medium-00", "mip", 190, TIME_LIMIT, bound=200),
+    _run("medium-00", "ortools", 200),
+]
+
+
+@pytest.fixture
+def results_file(tmp_path):
+    path = tmp_path / "runs" / "results.jsonl"
+    path.parent.mkdir()
+    # The first ga run on small-00 recorded twice (a merged file): it counts once.
+    lines = [r.to_json() for r in RUNS] + [RUNS[1].to_json()]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_bounds_prefer_the_optimum_then_the_tightest_bound_then_reachable(results_file):
+    report = build_report(read_results(results_file))
+    bounds = report.bounds
+    assert list(bounds) == ["small-00", "small-01", "small-02", "medium-00"]
+    reachable = etop.suite_instance("small-02").reachable_reward
+    assert [(b.value, b.source, b.proven) for b in bounds.values()] == [
+        (100, "optimal (exact)", True), (80, "bound (mip)", False),
+        (reachable, "reachable reward", False), (200, "optimal (mip)", True)]
+    assert (bounds["small-01"].best_reward, bounds["small-01"].best_method) == (60, "ga")
+
+
+def test_summary_figures_per_scale_and_method(results_file):
+    report = build_report(read_results(results_file))
+    rows = {(row["scale"], row["method"]): row for row in report.summary}
+    assert list(rows) == [("small", "exact"), ("small", "ga"), ("small", "mip"),
+                          ("small", "mip-loose"), ("medium", "mip"), ("medium", "ortools")]
+    ga = rows["small", "ga"]
+    reachable = etop.suite_instance("small-02").reachable_reward
+    gaps = [0.10, 0.20, 0.25, 0.50, (reachable - 70) / reachable]
+    assert (ga["runs"], ga["errors"], ga["instances"]) == (6, 1, 3)
+    assert (ga["mean_reward"], ga["max_reward"], ga["min_reward"]) == (68, 90, 40)
+    assert ga["mean_seconds"] == pytest.approx(1.2)  # the error run's 50 s is left out
+    assert ga["mean_gap"] == pytest.approx(sum(gaps) / 5)
+    assert ga["max_gap"] == pytest.approx(max(gaps))
+    assert ga["optimal_share"] == 0.0  # two runs on the proven small-00, none reached 100
+    assert rows["small", "exact"]["optimal_share"] == 1.0
+    assert rows["small", "exact"]["mean_gap"] == 0.0
+    assert rows["small", "mip"]["mean_gap"] == pytest.approx(0.375)
+    assert rows["small", "mip"]["optimal_share"] is None  # no optimum known there
+    assert rows["small", "mip-loose"]["mean_gap"] == pytest.approx(35 / 80)
+    assert rows["medium", "mip"]["mean_gap"] == pytest.approx(0.05)
+    assert rows["medium", "ortools"]["optimal_share"] == 1.0
+    headline = {row["method"]: row for row in headline_rows(report)}
+    assert headline["ga"] == {"method": "ga", "small gap": pytest.approx(sum(gaps) / 5),
+                              "medium gap": None}
+
+
+def test_per_instance_rows(results_file):
+    report = build_report(read_results(results_file))
+    row = next(r for r in report.per_instance
+               if r["instance"] == "small-01" and r["method"] == "ga")
+    assert (row["runs"], row["mean_reward"], row["ub"], row["ub_source"]) == (
+        2, 50, 80, "bound (mip)")
+    assert row["mean_gap"] == pytest.approx(0.375)
+    assert report.gaps("small", "mip") == [pytest.approx(0.375)]
+
+
+def test_markdown_csv_and_plots_are_written(results_file, tmp_path):
+    report = build_report(read_results(results_file))
+    written = write_report(report, tmp_path / "out")
+    names = sorted(p.name for p in written)
+    assert names == sorted(["report.md", "summary.csv", "instances.csv", "bounds.csv",
+                            "rewards.png", "times.png", "gaps.png", "convergence-small.png",
+                            "routes-small.png", "convergence-medium.png",
+                            "routes-medium.png"])
+    assert all(p.stat().st_size > 0 for p in written)
+    markdown = (tmp_path / "out" / "report.md").read_text()
+    assert f"| ga | {100 * _ga_small_gap():.2f}% | – |" in markdown
+    with (tmp_path / "out" / "summary.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    ga = next(r for r in rows if (r["scale"], r["method"]) == ("small", "ga"))
+    assert math.isclose(float(ga["mean_gap"]), _ga_small_gap())
+    assert ga["optimal_share"] == "0.0"
+    mip = next(r for r in rows if (r["scale"], r["method"]) == ("small", "mip"))
+    assert mip["optimal_share"] == ""
+
+
+def _ga_small_gap() -> float:
+    reachable = etop.suite_instance("small-02").reachable_reward
+    return (0.10 + 0.20 + 0.25 + 0.50 + (reachable - 70) / reachable) / 5
+
+
+def test_scale_names_and_empty_input():
+    assert [scale_of(n) for n in ("large-tight-03", "small-00", "p4.2.a", "foo-01")] == [
+        "large-tight", "small", "other", "other"]
+    with pytest.raises(EtopError, match="no results"):
+        build_report([])
