@@ -1,4 +1,4 @@
-"""The paper's genetic algorithm (section III-A), vectorised across the population.
+"""The paper's genetic algorithm (section III-A): compiled breeding, population-wide decoding.
 
 Chromosome: K-1 cut points in ``[0, n]`` followed by n-1 Lehmer digits of the target ordering
 (digit j in ``[0, n-1-j]``; the n-th is always 0), decoded by :mod:`etop.heuristics.decode`.
@@ -27,10 +27,48 @@ import time
 
 import numpy as np
 from etop.heuristics import decode
+from numba import njit
 
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
+
+
+@njit(cache=True)
+def _breed(rng, pop, highs, num_cuts, crossover_rate, mutation_rate):
+    """Parents followed by offspring, after crossover and mutation, and which rows changed.
+
+    Crossover draws, for each pair in order, one uniform and, if it crosses, x1 then x2;
+    mutation then walks the rows' genes in order and redraws each with probability
+    ``mutation_rate``.
+    """
+    size, length = pop.shape
+    pairs = size // 2
+    trial = np.empty((size + 2 * pairs, length), dtype=np.int64)
+    trial[:size] = pop
+    changed = np.zeros(size + 2 * pairs, dtype=np.bool_)
+    rows = size
+    ordering_genes = length - num_cuts
+    for pair in range(pairs):
+        if rng.random() < crossover_rate:
+            x1 = rng.integers(0, max(num_cuts, 1))
+            x2 = min(num_cuts + rng.integers(1, max(ordering_genes, 1) + 1), length)
+            trial[rows] = pop[2 * pair]
+            trial[rows + 1] = pop[2 * pair + 1]
+            trial[rows, x1:x2] = pop[2 * pair + 1, x1:x2]
+            trial[rows + 1, x1:x2] = pop[2 * pair, x1:x2]
+            changed[rows] = changed[rows + 1] = True
+            rows += 2
+    if mutation_rate > 0.0 and length > 0:
+        # Independent per-gene mutations, drawn as geometric gaps between mutated genes
+        # (the same distribution as one uniform per gene, ~1/rate times fewer draws).
+        slot = rng.geometric(mutation_rate) - 1
+        while slot < rows * length:
+            row, gene = slot // length, slot % length
+            trial[row, gene] = rng.integers(0, highs[gene] + 1)
+            changed[row] = True
+            slot += rng.geometric(mutation_rate)
+    return trial[:rows], changed[:rows]
 
 
 def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float | None = None,
@@ -44,37 +82,22 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
     num_cuts = K - 1
     # Inclusive upper bound of every gene: cut points in [0, n], Lehmer digit j in [0, n-1-j].
     highs = np.concatenate([np.full(num_cuts, n), n - 1 - np.arange(max(n - 1, 0))])
-    length = highs.size
 
     def fitness(genes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         orders = decode.orderings(genes[:, num_cuts:], n)
         rewards, kept = decode.score(tables, orders, genes[:, :num_cuts])
         return rewards, orders, kept
 
-    pop = rng.integers(0, highs + 1, size=(pop_size, length))
+    pop = rng.integers(0, highs + 1, size=(pop_size, highs.size))
     pop_fit = fitness(pop)[0]
     best_fit, best_genes = -1.0, pop[0]
     history: list[list[float]] = []
     stall = generations = 0
     status = FEASIBLE
-    pairs = pop_size // 2
-    columns = np.arange(length)
     while stall < stall_generations and (max_generations is None or generations < max_generations):
-        # Crossover: pairs (2i, 2i+1) exchange the genes [x1, x2).
-        crossing = np.flatnonzero(rng.random(pairs) < crossover_rate)
-        first, second = pop[2 * crossing], pop[2 * crossing + 1]
-        x1 = rng.integers(0, max(num_cuts, 1), size=crossing.size)
-        x2 = num_cuts + rng.integers(1, max(n - 1, 1) + 1, size=crossing.size)
-        swap = (columns >= x1[:, None]) & (columns < np.minimum(x2, length)[:, None])
-        offspring = np.concatenate([np.where(swap, second, first), np.where(swap, first, second)])
-        trial = np.concatenate([pop, offspring])
-        # Mutation of parents and offspring, gene by gene.
-        rows, cols = np.nonzero(rng.random(trial.shape) < mutation_rate)
-        trial[rows, cols] = (rng.random(rows.size) * (highs[cols] + 1)).astype(np.int64)
-        trial_fit = np.concatenate([pop_fit, np.zeros(offspring.shape[0])])
-        changed = np.zeros(trial.shape[0], dtype=bool)
-        changed[rows] = True
-        changed[pop_size:] = True
+        trial, changed = _breed(rng, pop, highs, num_cuts, crossover_rate, mutation_rate)
+        trial_fit = np.zeros(trial.shape[0])
+        trial_fit[:pop_size] = pop_fit
         if changed.any():
             trial_fit[changed] = fitness(trial[changed])[0]
         generations += 1

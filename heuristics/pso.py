@@ -35,10 +35,42 @@ import time
 
 import numpy as np
 from etop.heuristics import decode
+from numba import njit
 
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
+
+
+@njit(cache=True)
+def _encode(x, n):
+    """Positions (P, n+K-1) -> Lehmer digits ``floor(x_i (n-i))`` and cut points
+    ``floor(x (n+1))``."""
+    size, dim = x.shape
+    codes = np.empty((size, n), dtype=np.int64)
+    cuts = np.empty((size, dim - n), dtype=np.int64)
+    for p in range(size):
+        for i in range(n):
+            codes[p, i] = int(x[p, i] * (n - i))
+        for i in range(n, dim):
+            cuts[p, i - n] = int(x[p, i] * (n + 1))
+    return codes, cuts
+
+
+@njit(cache=True)
+def _move(x, v, pbest, guide, w, cognitive, social):
+    """In place: ``v = w v + cognitive (pbest - x) + social (guide - x)``, ``x += v`` clamped
+    to [0, 0.999]. ``guide`` has one row per particle, or one row shared by all."""
+    size, dim = x.shape
+    shared = guide.shape[0] == 1
+    for p in range(size):
+        g = 0 if shared else p
+        for i in range(dim):
+            here = x[p, i]
+            speed = (w * v[p, i] + cognitive * (pbest[p, i] - here)
+                     + social * (guide[g, i] - here))
+            v[p, i] = speed
+            x[p, i] = min(max(here + speed, 0.0), 0.999)
 
 
 def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float | None = None,
@@ -58,11 +90,9 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
     dim = n + K - 1
     swarm = 2 * dim if particles is None else particles
     rounds = 40 * dim if iterations is None else iterations
-    digit_range = n - np.arange(n)
 
     def decoded(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        codes = np.floor(x[:, :n] * digit_range).astype(np.int64)
-        cuts = np.floor(x[:, n:] * (n + 1)).astype(np.int64)
+        codes, cuts = _encode(x, n)
         return decode.orderings(codes, n), cuts
 
     def fitness(x: np.ndarray) -> np.ndarray:
@@ -113,12 +143,8 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
             guide[moves] = x[ring[particle, best]][moves]
             target = guide
         else:
-            target = gbest
-        v *= w
-        v += c1 * r1 * (pbest - x)
-        v += c2 * r2 * (target - x)
-        x += v
-        np.clip(x, 0.0, 0.999, out=x)
+            target = gbest[None, :]
+        _move(x, v, pbest, target, w, c1 * r1, c2 * r2)
         current = fitness(x)
         update_bests()
         history.append([time.perf_counter() - start, gbest_fit])
