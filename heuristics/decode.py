@@ -13,7 +13,7 @@ leg to the end point, when the instance has one) is within ``T_max``; the first 
 not fit ends the route, and it and the rest of the segment are dropped. This is the paper's
 "if the remaining time is less than t_i it cannot obtain r_i" read with a clock that only moves
 forward, and what the original GA and PSO fitness computes (their clocks keep running past the
-first failure, so no later target of the segment can score either). The test uses
+first failure, so no later target of the segment can score either). The fit test uses
 ``T_max + tolerance / 2``: half the evaluator's slack, so summing in another order can never
 turn a kept route into one the evaluator rejects.
 

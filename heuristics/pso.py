@@ -1,4 +1,4 @@
-"""The paper's particle swarm optimisation (section III-C), vectorised across the swarm.
+"""The paper's particle swarm optimisation (section III-C): compiled moves, swarm-wide decoding.
 
 A position lies in ``[0, 1)^(n+K-1)``: dimension i < n gives the Lehmer digit
 ``floor(x_i * (n - i))`` of the target ordering, the last K-1 give the cut points
@@ -10,7 +10,8 @@ to reproduce those). Each iteration:
 1. inertia ``w`` falls linearly from ``w_start`` to ``w_end``;
 2. mutation: with probability ``mutation_prob``, each particle with probability
    ``mutation_particles`` gets ``int(mutation_share * (n+K-1))`` coordinates (drawn with
-   replacement) redrawn uniformly in ``[0, 1)``; the swarm is then re-scored;
+   replacement) redrawn uniformly in ``[0, 1)``; the mutants are re-scored (the code re-scored
+   the whole swarm; the others' fitness cannot have changed);
 3. local ring topology: particle i's neighbourhood starts as {i} and widens by one neighbour on
    each side every 2 iterations; its guide is the current position of the neighbour with the
    best current fitness (first in ring order on ties). Once the ring covers the swarm the guide

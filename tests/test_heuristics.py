@@ -57,10 +57,10 @@ def test_plans_are_feasible_with_an_end_point_and_on_generated_instances(method)
 @pytest.mark.parametrize("method", METHODS)
 def test_same_seed_same_plan(method):
     instance = etop.generate("small", 4)
-    runs = [etop.solve(instance, method, seed=seed, **BUDGETS[method]) for seed in (7, 7, 8)]
-    assert runs[0].routes == runs[1].routes
-    assert [b for _, b in runs[0].history] == [b for _, b in runs[1].history]
-    assert runs[2].seed == 8
+    first, second = (etop.solve(instance, method, seed=7, **BUDGETS[method]) for _ in range(2))
+    assert first.routes == second.routes
+    assert [b for _, b in first.history] == [b for _, b in second.history]
+    assert first.seed == 7
 
 
 def test_different_seeds_give_different_plans():
@@ -90,9 +90,13 @@ def test_ga_stops_after_the_stall_limit():
     assert len(best) == last_improvement + 1 + 5
 
 
-def test_time_limit_stops_early():
+@pytest.mark.parametrize(("method", "endless"), [
+    ("ga", {"stall_generations": 10**9}), ("aco", {"iterations": 10**6, "groups": 2}),
+    ("pso", {"iterations": 10**6}),
+])
+def test_time_limit_stops_early(method, endless):
     instance = etop.generate("small", 1)
-    result = etop.solve(instance, "pso", seed=0, time_limit=0.01, iterations=10**6)
+    result = etop.solve(instance, method, seed=0, time_limit=0.05, **endless)
     assert result.status == "time_limit"
     assert 0 < len(result.history) < 10**6
     assert evaluate(instance, result.routes).feasible
