@@ -56,7 +56,7 @@ BENCHMARK = Benchmark(
             BenchmarkSuite("large", 10), BenchmarkSuite("medium-tight", 10),
             BenchmarkSuite("large-tight", 10)),
     methods=("exact", "ga", "aco", "pso", "ortools"),
-    time_limits={"exact": 30.0, "ga": 2.0, "aco": 2.0, "pso": 2.0, "ortools": 1.0},
+    time_limits={"exact": 20.0, "ga": 5.0, "aco": 5.0, "pso": 2.0, "ortools": 1.0},
     params={},
 )
 
@@ -184,7 +184,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                      f"{sum(r.status == ERROR for r in results)} | {elapsed:.0f} |")
         print(f"{entry.name}: {len(results)} runs, {elapsed:.0f} s", file=sys.stderr)
     wall = time.time() - started
-    report = build_report(read_results(out / "benchmark"))
+    report = build_report(read_results(out / "benchmark"), methods=spec.methods)
     write_report(report, out, plots=not args.no_plots)
     limits = ", ".join(f"{m} {spec.time_limits.get(m, 'none')} s" for m in spec.methods)
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"

@@ -162,25 +162,28 @@ class Report:
         return [gap for gap in gaps if gap is not None]
 
 
-def _order(results: Sequence[Result], attribute: str) -> list[str]:
-    """Values in order of first appearance, suites in SUITES order first."""
-    seen = list(dict.fromkeys(getattr(r, attribute) if attribute != "scale"
-                              else scale_of(r.instance) for r in results))
-    if attribute == "scale":
-        return sorted(seen, key=lambda s: list(SUITES).index(s) if s in SUITES else len(SUITES))
-    return seen
+def _scales(results: Sequence[Result]) -> list[str]:
+    """The scales present, suites in SUITES order, then ``other``."""
+    found = {scale_of(result.instance) for result in results}
+    return [name for name in (*SUITES, "other") if name in found]
 
 
-def build_report(results: Iterable[Result],
-                 instances: Mapping[str, Instance] | None = None) -> Report:
-    """Summarise ``results``; a run recorded twice (same run key) counts once (the last)."""
+def build_report(results: Iterable[Result], instances: Mapping[str, Instance] | None = None,
+                 methods: Sequence[str] | None = None) -> Report:
+    """Summarise ``results``; a run recorded twice (same run key) counts once (the last).
+
+    ``instances`` supply the reachable-reward bound of non-suite instances; ``methods`` fixes
+    the order of the methods in tables and plots (default: alphabetical; others follow).
+    """
     unique = list({result_key(result): result for result in results}.values())
     if not unique:
         raise EtopError("no results to report")
-    methods = _order(unique, "method")  # as the batch listed them
+    found = sorted({result.method for result in unique})
+    methods = [m for m in methods or () if m in found] + [
+        m for m in found if m not in (methods or ())]
     unique.sort(key=lambda r: (r.instance, methods.index(r.method),
                                -1 if r.seed is None else r.seed))
-    scales = _order(unique, "scale")
+    scales = _scales(unique)
     bounds = dict(sorted(instance_bounds(unique, instances).items(),
                          key=lambda item: (scales.index(scale_of(item[0])), item[0])))
     summary = []

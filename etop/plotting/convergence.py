@@ -23,6 +23,8 @@ def plot_convergence(results: Sequence[Result], ub: float | None = None,
         if result.status == ERROR or len(result.history) == 0:
             continue
         history = np.asarray(result.history, dtype=float).reshape(-1, 2)
+        # Hold the last best reward until the run ended, so a one-point history shows too.
+        history = np.vstack([history, [max(result.seconds, history[-1, 0]), history[-1, 1]]])
         label = None if result.method in labelled else result.method
         labelled.add(result.method)
         ax.step(np.maximum(history[:, 0], 1e-3), history[:, 1], where="post", lw=0.8,

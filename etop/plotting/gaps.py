@@ -24,7 +24,8 @@ def plot_gaps(report: Report, ax: Axes | None = None) -> Axes:
         if not data:
             continue
         boxes = ax.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True,
-                           manage_ticks=False, flierprops={"markersize": 3})
+                           manage_ticks=False, flierprops={"markersize": 3},
+                           medianprops={"color": "black"})
         for box in boxes["boxes"]:
             box.set_facecolor(method_colour(methods, method))
         boxes["boxes"][0].set_label(method)
