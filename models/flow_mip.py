@@ -14,7 +14,9 @@ depot). Components, named after the paper's constraint families:
 * ``visit_once``: each target served at most once.
 * ``time_limit``: per-UAV model: sum of speed-scaled leg times + service times <= T_max.
   Speed-class model: node time variables ``arrival[i]`` (time when service at i ends) with
-  ``time_start`` and ``time_propagation`` (big-M) constraints and ``time_limit`` on them.
+  ``time_start`` and ``time_propagation`` (big-M) constraints and ``time_limit`` on them, plus
+  ``class_time_budget``: the class's total time <= class size * T_max (valid, and what keeps
+  its LP bound close to the per-UAV model's).
 * ``gsec``: generalised subtour elimination constraints, added on demand (see below).
 
 Preprocessing (valid, cheap): a target is dropped for a group when ``d(0,i)/s + t_i`` (plus the
@@ -163,6 +165,12 @@ def build_flow_model(instance: Instance, speed_classes: bool = False) -> FlowMod
 
         m.time_propagation = pyo.Constraint(pyo.Set(dimen=3, initialize=inner),
                                             rule=propagation)
+        # Valid aggregate of the class's per-route limits; it carries the LP bound that the
+        # big-M time propagation alone leaves at the total reward.
+        m.class_time_budget = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
+            [groups[g].leg[i, j] * m.x[g, i, j] for gg, i, j in m.arcs if gg == g]
+            + [service[i] * m.y[g, i] for i in groups[g].targets],
+            len(groups[g].uavs) * tmax))
         m.time_limit = pyo.Constraint(m.T, rule=lambda m, i: m.arrival[i] + sum(
             groups[g].leg[i, 0] * m.x[g, i, 0] for g in m.G if (g, i, 0) in m.arcs) <= tmax)
     m.gsec = pyo.ConstraintList()
@@ -219,19 +227,23 @@ def _trim_to_time(instance: Instance, routes: list[list[int]]) -> list[list[int]
     return trimmed
 
 
-def _load_start(fm: FlowModel, routes: list[list[int]]) -> None:
-    """Set x and y to the values of ``routes`` (a feasible plan) as the next MIP start."""
+def _load_start(fm: FlowModel, routes: list[list[int]]) -> bool:
+    """Set x and y to the values of ``routes`` as the next MIP start; False (nothing set) if
+    the plan uses an arc preprocessing removed (only possible through float rounding)."""
     m = fm.model
+    group = _group_of_uav(fm)
+    arcs = [(group[k], i, j) for k, route in enumerate(routes) if route
+            for i, j in zip([0, *route], [*route, 0], strict=True)]
+    if any(arc not in m.x for arc in arcs):
+        return False
     for var in (*m.x.values(), *m.y.values()):
         var.set_value(0)
-    group = _group_of_uav(fm)
+    for arc in arcs:
+        m.x[arc].set_value(1)
     for k, route in enumerate(routes):
-        g = group[k]
-        for i, j in zip([0, *route], [*route, 0], strict=False):
-            if route:
-                m.x[g, i, j].set_value(1)
         for i in route:
-            m.y[g, i].set_value(1)
+            m.y[group[k], i].set_value(1)
+    return True
 
 
 def _set_integrality(fm: FlowModel, integer: bool) -> None:
@@ -348,9 +360,7 @@ def solve_mip(instance: Instance, *, seed: int | None = None, time_limit: float 
         if remaining() <= 0:
             timed_out = True
             break
-        warm = can_warm_start and best_routes is not None
-        if warm:
-            _load_start(fm, best_routes)
+        warm = can_warm_start and best_routes is not None and _load_start(fm, best_routes)
         results = backend.solve(m, **options, time_limit=max(remaining(), 0.01),
                                 **({"warmstart_discrete_vars": True} if warm else {}))
         stats["rounds"] += 1
