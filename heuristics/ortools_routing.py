@@ -14,8 +14,11 @@ Model (nodes: 0 depot, 1..n targets, n+1 the end node):
   It is scaled so that the arc cost of any whole plan stays below one reward unit (1 for
   integer rewards, else the smallest reward), so it never outweighs collecting a target.
 
-The first-solution strategy default (``ALL_UNPERFORMED`` ... see SOLVER) was picked by
-``benchmarks/ortools_strategies.py`` (results/ortools_strategies.txt).
+The default first solution, ``ALL_UNPERFORMED`` (start with every target dropped and let GLS
+insert), was picked by ``benchmarks/ortools_strategies.py`` (results/ortools_strategies.txt):
+at 1 s it had the highest total reward on the small suite and was best on 7 of 10 instances;
+on medium the strategies were within 0.3 % of each other, except BEST_INSERTION, whose first
+solution alone can exceed the time limit there (no plan).
 
 Reproducibility: the search has no random seed (``seed`` is unused), but a wall-clock time limit
 stops it at a machine-dependent point, so the solver is registered as non-deterministic. Set

@@ -31,6 +31,11 @@ callback, hence the loop. Every MIP round's best bound is an upper bound of the 
 problem (its relaxation lacks only cuts), so the reported bound is the smallest one seen,
 floored when rewards are integers.
 
+Default ``speed_classes=True``, by measurement (``benchmarks/mip_small.py --time-limit 45
+--instances 0,3,6,9 --speed-classes true|false``, greedy warm start): the speed-class model
+ended with gaps 4.4 / 6.0 / 8.0 / 4.2 % against 5.6 / 20.2 / 13.9 / 4.2 % for the per-UAV
+model, better incumbents at equal or tighter bounds.
+
 Instances with an end point (classic TOP) are supported: the return arcs then carry the last
 leg's time. Raises :class:`etop.EtopError` for an unavailable solver or an infeasible warm start.
 """

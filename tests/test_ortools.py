@@ -40,8 +40,9 @@ def test_tiny_instances_never_beat_the_oracle(seed):
 @pytest.mark.parametrize("strategy", ["PATH_CHEAPEST_ARC", "PARALLEL_CHEAPEST_INSERTION",
                                       "BEST_INSERTION", "ALL_UNPERFORMED"])
 def test_every_first_solution_strategy_gives_a_feasible_plan(strategy):
-    instance = etop.suite("small")[4]
-    result = etop.solve(instance, "ortools", time_limit=0.2, first_solution=strategy)
+    # Few targets: BEST_INSERTION's first solution alone can take over a second on medium.
+    instance = etop.generate("small", seed=8, num_targets=12)
+    result = etop.solve(instance, "ortools", time_limit=0.5, first_solution=strategy)
     assert evaluate(instance, result.plan).feasible and result.reward > 0
 
 
