@@ -1,0 +1,291 @@
+"""Route-based exact solver: column generation, reduced-cost route enumeration, HiGHS.
+
+Master (see :mod:`etop.models.master`): maximise ``sum_p r_p z_p`` over routes p of speed class
+c, ``sum_p a_ip z_p <= 1`` per target, ``sum_{p in c} z_p <= m_c`` per class. Its LP is solved
+by column generation; pricing (see :mod:`etop.models.pricing`) is an elementary longest path
+per class with reduced profits ``r_i - pi_i`` and offset ``mu_c``.
+
+Upper bounds, always valid: the reachable reward; during column generation the Lagrangian
+bound ``sum_i pi_i + sum_c m_c max(0, max_p (r_p - pi(p)))`` after every exact pricing round;
+``floor(Z_LP)`` when rewards are integers (else ``Z_LP``). Proofs, in ``stats["proof"]``:
+
+* ``collect_all``: the plan collects every reachable target;
+* ``floor_lp``: the best plan reaches the LP bound;
+* ``enumeration``: every route whose reduced profit is at least ``LB + 1 - Z_LP`` (integer
+  rewards; ``LB - Z_LP`` otherwise) is enumerated and the set-packing MIP over them is solved to
+  optimality; any better plan would use only such routes.
+
+The incumbent comes from ``warm_start`` (a plan), a registered heuristic named by
+``incumbent_method`` (asked through the registry, never imported), an internal route local
+search, and the set-packing MIP over the generated columns.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from etop.errors import EtopError
+from etop.evaluate import evaluate
+from etop.instance import Instance
+from etop.plan import Plan, as_plan
+from etop.result import OPTIMAL, TIME_LIMIT, Result
+from etop.solvers import Param, Solver, get_solver
+
+from .master import RouteMaster, solve_packing
+from .pricing import MAX_TARGETS, ClassPricer
+
+PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
+BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
+
+
+class _Clock:
+    def __init__(self, time_limit: float | None) -> None:
+        self.start = time.perf_counter()
+        self.limit = time_limit
+        self.phases: dict[str, float] = {}
+        self._mark = self.start
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def remaining(self) -> float:
+        return math.inf if self.limit is None else self.limit - self.elapsed()
+
+    def expired(self) -> bool:
+        return self.remaining() <= 0
+
+    def phase(self, name: str) -> None:
+        """Charge the time since the last call to phase ``name``."""
+        now = time.perf_counter()
+        self.phases[name] = round(self.phases.get(name, 0.0) + now - self._mark, 4)
+        self._mark = now
+
+
+class _Problem:
+    """The instance seen by speed class: pricers, copies, UAV indices."""
+
+    def __init__(self, instance: Instance) -> None:
+        n = instance.n
+        self.instance = instance
+        self.classes = instance.speed_classes()
+        self.copies = [len(uavs) for _, uavs in self.classes]
+        self.class_of = np.empty(instance.num_uavs, dtype=np.int64)
+        self.pricers: list[ClassPricer] = []
+        limit = instance.tmax + instance.tolerance
+        for c, (_, uavs) in enumerate(self.classes):
+            self.class_of[uavs] = c
+            k = uavs[0]
+            travel = instance.travel_time[k]
+            end_leg = travel[: n + 1, n + 1] if instance.end is not None else np.zeros(n + 1)
+            reachable = np.concatenate([[False], instance.reachable[k]])
+            self.pricers.append(ClassPricer(travel, instance.service_with_depot, reachable,
+                                            limit, end_leg))
+        self.rewards = np.asarray(instance.reward, dtype=np.float64)
+
+    def columns_of(self, plan: Plan) -> list[tuple[int, tuple[int, ...]]]:
+        return [(int(self.class_of[k]), tuple(route)) for k, route in enumerate(plan.routes)
+                if route]
+
+    def plan_of(self, columns: Sequence[tuple[int, tuple[int, ...]]]) -> Plan:
+        """Routes assigned to the actual UAVs of their class, in class order."""
+        routes: list[tuple[int, ...]] = [()] * self.instance.num_uavs
+        used = [0] * len(self.classes)
+        for cls, route in columns:
+            routes[self.classes[cls][1][used[cls]]] = tuple(route)
+            used[cls] += 1
+        return Plan(routes)
+
+
+def _feasible_reward(instance: Instance, plan: Plan | None) -> float:
+    if plan is None:
+        return -math.inf
+    evaluation = evaluate(instance, plan)
+    return evaluation.reward if evaluation.feasible else -math.inf
+
+
+def _heuristic_plan(instance: Instance, method: str, seed: int | None,
+                    time_limit: float) -> Plan | None:
+    """A plan from the registered heuristic ``method`` ("" or "none": no plan)."""
+    if method in ("", "none"):
+        return None
+    solver = get_solver(method)
+    result = solver(instance, seed=seed, time_limit=max(0.1, time_limit))
+    return result.plan if result.status != "error" else None
+
+
+def solve_exact(instance: Instance, *, seed: int | None = None,
+                time_limit: float | None = None, warm_start: object = None,
+                incumbent_method: str = "greedy", max_enumerated_routes: int = 300_000,
+                max_labels: int = 2_000_000, beam: int = 200, columns_per_class: int = 40,
+                search_seconds: float = 2.0) -> Result:
+    """Prove the optimum of ``instance`` or return the best plan with a valid upper bound.
+
+    ``warm_start``: a plan (Plan or list of routes, one per UAV) used as the first incumbent.
+    ``time_limit`` in seconds (None: no limit); when it or a route/label limit stops the
+    search the status is ``time_limit`` and ``bound`` is still a valid upper bound. The seed
+    only reaches the incumbent heuristic. Raises EtopError for more than 128 targets or an
+    infeasible or malformed warm start.
+    """
+    if instance.n > MAX_TARGETS:
+        raise EtopError(f"the exact solver handles at most {MAX_TARGETS} targets, "
+                        f"got n = {instance.n}")
+    clock = _Clock(time_limit)
+    problem = _Problem(instance)
+    integral = instance.has_integer_rewards
+    reachable_reward = instance.reachable_reward
+    history: list[list[float]] = []
+    best_plan, best = Plan.empty(instance.num_uavs), 0.0
+
+    def offer(plan: Plan | None) -> None:
+        nonlocal best_plan, best
+        reward = _feasible_reward(instance, plan)
+        if reward > best + 1e-9:
+            best_plan, best = plan, reward
+            history.append([round(clock.elapsed(), 4), reward])
+
+    if warm_start is not None:
+        start = as_plan(warm_start)  # type: ignore[arg-type]
+        evaluation = evaluate(instance, start)
+        if not evaluation.feasible:
+            raise EtopError(f"warm_start: {evaluation.violations[0].message}")
+        offer(start)
+    stats: dict = {"bound_source": "reachable_reward", "lp_bound": None, "gap": None,
+                   "columns": 0, "enumerated_routes": 0, "proof": None, "cg_iterations": 0,
+                   "phase_seconds": clock.phases}
+    bound = reachable_reward
+
+    def finish(status: str) -> Result:
+        clock.phase("finish")
+        nonlocal bound
+        if status == OPTIMAL:
+            bound = best
+            stats["bound_source"] = "optimum"
+        stats["gap"] = 0.0 if bound <= 0 else round(max(0.0, (bound - best) / bound), 6)
+        return Result.from_plan(instance, "exact", best_plan, status, bound=bound,
+                                history=history, stats=stats, seconds=clock.elapsed())
+
+    if reachable_reward <= 0:
+        stats["proof"] = "collect_all"
+        return finish(OPTIMAL)
+    offer(_heuristic_plan(instance, incumbent_method, seed, min(10.0, clock.remaining())))
+    clock.phase("incumbent")
+    if best >= reachable_reward - 1e-9:
+        stats["proof"] = "collect_all"
+        return finish(OPTIMAL)
+
+    # ---- column generation -------------------------------------------------------------
+    master = RouteMaster(problem.rewards, problem.copies)
+    for c, pricer in enumerate(problem.pricers):
+        for target in np.flatnonzero(pricer.reachable):
+            master.add(c, (int(target),))
+    for cls, route in problem.columns_of(best_plan):
+        master.add(cls, route)
+    converged = False
+    use_beam = beam > 0
+    copies = np.asarray(problem.copies, dtype=np.float64)
+    while not clock.expired():
+        stats["cg_iterations"] += 1
+        _, pi, mu = master.solve()
+        values = np.concatenate([[0.0], problem.rewards - pi])
+        added = 0
+        if use_beam:
+            for c, pricer in enumerate(problem.pricers):
+                _, _, routes = pricer.price(values, mu[c], eps=PRICING_EPS, beam=beam,
+                                            max_labels=max_labels,
+                                            max_columns=columns_per_class)
+                added += sum(master.add(c, route) for route in routes)
+            if added:
+                continue
+        all_exact = True
+        best_gain = np.zeros(len(problem.pricers))
+        for c, pricer in enumerate(problem.pricers):
+            exact, gain, routes = pricer.price(values, mu[c], eps=PRICING_EPS, beam=0,
+                                               max_labels=max_labels,
+                                               max_columns=columns_per_class)
+            all_exact &= exact
+            best_gain[c] = gain
+            added += sum(master.add(c, route) for route in routes)
+        if all_exact:
+            lagrangian = float(pi.sum() + (copies * np.maximum(0.0, mu + best_gain)).sum())
+            if lagrangian < bound:
+                bound = lagrangian + BOUND_EPS
+                stats["bound_source"] = "lagrangian"
+        if not added:
+            converged = all_exact
+            break
+    clock.phase("column_generation")
+    stats["columns"] = len(master.columns)
+    z_lp, pi, mu = master.solve()
+    if converged:
+        stats["bound_source"] = "cg_lp"
+    stats["lp_bound"] = round(min(bound, z_lp + BOUND_EPS) if converged else bound, 6)
+    if integral:
+        bound = math.floor(bound + BOUND_EPS)
+    bound = min(bound, reachable_reward)
+
+    chosen: list[tuple[int, tuple[int, ...]]] = []
+    _, value, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
+                                     time_limit=max(0.5, min(clock.remaining(), 30.0)))
+    offer(problem.plan_of(chosen))
+    clock.phase("column_mip")
+    if (proof := _proof(best, bound, reachable_reward)) is not None:
+        stats["proof"] = proof
+        return finish(OPTIMAL)
+    if not converged or clock.expired():
+        return finish(TIME_LIMIT)
+
+    # ---- reduced-cost enumeration --------------------------------------------------------
+    dual_value = float(pi.sum() + (copies * mu).sum())
+    slack = 1.0 if integral else 0.0
+    threshold = best + slack - dual_value - PRICING_EPS * instance.num_uavs - BOUND_EPS
+    values = np.concatenate([[0.0], problem.rewards - pi])
+    pool: list[tuple[int, tuple[int, ...]]] = []
+    for c, pricer in enumerate(problem.pricers):
+        complete, routes = pricer.enumerate(values, mu[c], threshold,
+                                            max_labels=max_labels)
+        pool.extend((c, route) for route in routes)
+        if not complete or len(pool) > max_enumerated_routes or clock.expired():
+            stats["enumerated_routes"] = len(pool)
+            clock.phase("enumeration")
+            return finish(TIME_LIMIT)
+    stats["enumerated_routes"] = len(pool)
+    clock.phase("enumeration")
+    proven, value, chosen = solve_packing(problem.rewards, problem.copies, pool,
+                                          time_limit=None if time_limit is None
+                                          else max(0.5, clock.remaining()))
+    offer(problem.plan_of(chosen))
+    clock.phase("enumeration_mip")
+    if proven:
+        stats["proof"] = "enumeration"
+        return finish(OPTIMAL)
+    return finish(TIME_LIMIT)
+
+
+def _proof(best: float, bound: float, reachable_reward: float) -> str | None:
+    if best >= reachable_reward - 1e-9:
+        return "collect_all"
+    if best >= bound - 1e-9:
+        return "floor_lp"
+    return None
+
+
+SOLVER = Solver(
+    "exact", solve_exact, deterministic=True,
+    description="route-based column generation + reduced-cost enumeration (HiGHS)",
+    params={
+        "warm_start": Param(object, None, help="a plan (list of routes) as first incumbent"),
+        "incumbent_method": Param(str, "greedy", help="registered heuristic for the first "
+                                  "incumbent ('none' to skip)"),
+        "max_enumerated_routes": Param(int, 300_000, low=0,
+                                       help="give up (status time_limit) beyond this many "
+                                       "enumerated routes"),
+        "max_labels": Param(int, 2_000_000, low=1000, help="label cap per labelling run"),
+        "beam": Param(int, 200, low=0, help="labels per layer of the heuristic pricing "
+                      "(0: exact pricing only)"),
+        "columns_per_class": Param(int, 40, low=1, help="columns added per class and round"),
+        "search_seconds": Param(float, 2.0, low=0.0, help="time for the route local search"),
+    })
