@@ -12,11 +12,11 @@ depot). Components, named after the paper's constraint families:
 * ``out_degree`` / ``in_degree``: one arc leaves / enters every served target.
 * ``depot_routes``: at most |g| routes leave the depot per group; ``fleet_size``: at most K.
 * ``visit_once``: each target served at most once.
-* ``time_limit``: per-UAV model: sum of speed-scaled leg times + service times <= T_max.
-  Speed-class model: node time variables ``arrival[i]`` (time when service at i ends) with
-  ``time_start`` and ``time_propagation`` (big-M) constraints and ``time_limit`` on them, plus
-  ``class_time_budget``: the class's total time <= class size * T_max (valid, and what keeps
-  its LP bound close to the per-UAV model's).
+* ``time_limit``: sum of speed-scaled leg times + service times <= |g| * T_max (per UAV:
+  the paper's constraint; per speed class: the class's total budget, valid but not enough).
+  The speed-class model also has node time variables ``arrival[i]`` (time when the service
+  at i ends) with ``time_start``, big-M ``time_propagation`` and ``route_time_limit`` rows,
+  which hold every single route to T_max.
 * ``gsec``: generalised subtour elimination constraints, added on demand (see below).
 
 Preprocessing (valid, cheap): a target is dropped for a group when ``d(0,i)/s + t_i`` (plus the
@@ -111,7 +111,7 @@ def _at_most(terms: list, limit: float):
     return sum(terms) <= limit if terms else pyo.Constraint.Skip
 
 
-def build_flow_model(instance: Instance, speed_classes: bool = False) -> FlowModel:
+def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowModel:
     """The paper's flow model without subtour cuts (the empty ``gsec`` list receives them).
 
     ``speed_classes=False`` gives the 3-index model (one group per UAV), ``True`` the
@@ -149,11 +149,13 @@ def build_flow_model(instance: Instance, speed_classes: bool = False) -> FlowMod
         by_target.setdefault(i, []).append(m.y[g, i])
     m.T = pyo.Set(initialize=sorted(by_target))
     m.visit_once = pyo.Constraint(m.T, rule=lambda m, i: sum(by_target[i]) <= 1)
-    if not speed_classes:
-        m.time_limit = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
-            [groups[g].leg[i, j] * m.x[g, i, j] for gg, i, j in m.arcs if gg == g]
-            + [service[i] * m.y[g, i] for i in groups[g].targets], tmax))
-    else:
+    # The paper's time constraint; for a speed class it is the class's total time budget
+    # (|g| routes of at most T_max each), valid and what keeps the class model's LP bound at
+    # the per-UAV model's: the big-M time propagation alone leaves it at the total reward.
+    m.time_limit = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
+        [groups[g].leg[i, j] * m.x[g, i, j] for gg, i, j in m.arcs if gg == g]
+        + [service[i] * m.y[g, i] for i in groups[g].targets], len(groups[g].uavs) * tmax))
+    if speed_classes:
         # arrival[i] = time when the service at i ends; increasing along a route.
         earliest = {i: min(grp.leg[0, i] for grp in groups if i in grp.targets) + service[i]
                     for i in m.T}
@@ -170,13 +172,7 @@ def build_flow_model(instance: Instance, speed_classes: bool = False) -> FlowMod
 
         m.time_propagation = pyo.Constraint(pyo.Set(dimen=3, initialize=inner),
                                             rule=propagation)
-        # Valid aggregate of the class's per-route limits; it carries the LP bound that the
-        # big-M time propagation alone leaves at the total reward.
-        m.class_time_budget = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
-            [groups[g].leg[i, j] * m.x[g, i, j] for gg, i, j in m.arcs if gg == g]
-            + [service[i] * m.y[g, i] for i in groups[g].targets],
-            len(groups[g].uavs) * tmax))
-        m.time_limit = pyo.Constraint(m.T, rule=lambda m, i: m.arrival[i] + sum(
+        m.route_time_limit = pyo.Constraint(m.T, rule=lambda m, i: m.arrival[i] + sum(
             groups[g].leg[i, 0] * m.x[g, i, 0] for g in m.G if (g, i, 0) in m.arcs) <= tmax)
     m.gsec = pyo.ConstraintList()
     neighbours = {key: [j for *_, j in (arc.index() for arc in arcs)]
