@@ -262,6 +262,10 @@ def markdown_report(report: Report) -> str:
         "recorded bound (source per instance below). UB sources: "
         + ", ".join(f"{source} on {count}" for source, count in sorted(sources.items()))
         + ".\n",
+        *[f"**Warning**: on {b.instance} {b.best_method} collected {b.best_reward:g}, above "
+          f"the UB {b.value:g} ({b.source}): that bound or optimum claim is wrong.\n"
+          for b in report.bounds.values()
+          if b.value is not None and b.best_reward > b.value + REWARD_TOLERANCE],
         "## Mean gap to UB per method and scale\n",
         markdown_table(headline_rows(report)),
         "## Per scale and method\n",

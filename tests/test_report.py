@@ -10,7 +10,7 @@ import pytest
 import etop
 from etop import EtopError, Result
 from etop.batch import read_results
-from etop.report import build_report, headline_rows, scale_of, write_report
+from etop.report import build_report, headline_rows, markdown_report, scale_of, write_report
 from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT
 
 
@@ -124,3 +124,10 @@ def test_scale_names_and_empty_input():
         "large-tight", "small", "other", "other"]
     with pytest.raises(EtopError, match="no results"):
         build_report([])
+
+
+def test_a_reward_above_the_bound_is_flagged():
+    runs = [_run("small-00", "mip", 50, TIME_LIMIT, bound=60), _run("small-00", "ga", 70)]
+    report = build_report(runs)
+    assert report.bounds["small-00"].gap(70) == pytest.approx(-1 / 6)
+    assert "**Warning**: on small-00 ga collected 70, above the UB 60" in markdown_report(report)
