@@ -42,6 +42,14 @@ def test_end_point_instances_are_solved_exactly(seed, speed_classes):
                    speed_classes=speed_classes)
 
 
+@pytest.mark.parametrize("seed", range(3000, 3012))
+def test_fractional_rewards_are_solved_exactly(seed):
+    instance = random_tiny_instance(np.random.default_rng(seed))
+    instance = instance.replace(reward=instance.reward * 0.37)
+    assert not instance.has_integer_rewards
+    _check_optimal(instance, mip_gap=1e-9)
+
+
 def test_time_limit_with_an_incumbent_keeps_a_valid_bound():
     instance = etop.suite("small")[0]
     greedy = etop.solve(instance, "greedy")

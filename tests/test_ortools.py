@@ -30,6 +30,8 @@ def test_tiny_instances_never_beat_the_oracle(seed):
     if seed % 4 == 0:
         end = (float(rng.integers(-30, 31)), float(rng.integers(-30, 31)))
         instance = instance.replace(end=end, tmax=1.5 * instance.tmax)
+    elif seed % 4 == 1:
+        instance = instance.replace(reward=instance.reward * 0.37)
     result = etop.solve(instance, "ortools", time_limit=0.05)
     optimum, _ = brute_force_optimum(instance)
     assert result.status == FEASIBLE, result.message
