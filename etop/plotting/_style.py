@@ -11,6 +11,7 @@ matplotlib.use("Agg")  # files, never a screen: reports are written by batch job
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
 
 
 def method_colour(methods: Sequence[str], method: str) -> tuple:
@@ -40,3 +41,10 @@ def grouped_bars(ax: Axes, groups: Sequence[str], series: dict[str, Sequence[flo
 def new_axes(figsize: tuple[float, float]) -> Axes:
     _, ax = plt.subplots(figsize=figsize)
     return ax
+
+
+def plain_log_axis(axis) -> None:
+    """A log axis labelled 0.1, 0.3, 1, 3 (not 10^-1) without minor labels."""
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0, 3.0)))
+    axis.set_major_formatter(StrMethodFormatter("{x:g}"))
+    axis.set_minor_formatter(NullFormatter())

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.axes import Axes
 
-from etop.plotting._style import method_colour, new_axes
+from etop.plotting._style import method_colour, new_axes, plain_log_axis
 from etop.result import ERROR, Result
 
 
@@ -32,6 +32,7 @@ def plot_convergence(results: Sequence[Result], ub: float | None = None,
     if ub is not None:
         ax.axhline(ub, color="black", ls="--", lw=1, label="UB")
     ax.set_xscale("log")
+    plain_log_axis(ax.xaxis)
     ax.set_xlabel("seconds")
     ax.set_ylabel("best reward")
     if results:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.axes import Axes
 
-from etop.plotting._style import grouped_bars, new_axes
+from etop.plotting._style import grouped_bars, new_axes, plain_log_axis
 from etop.report import Report
 
 
@@ -18,6 +18,7 @@ def plot_times(report: Report, scale: str, ax: Axes | None = None) -> Axes:
     series = {m: [cell.get((i, m)) for i in instances] for m in methods}
     grouped_bars(ax, instances, series, report.methods)
     ax.set_yscale("log")
+    plain_log_axis(ax.yaxis)
     ax.set_ylabel("mean seconds per run")
     ax.set_title(f"{scale}: mean computation time per instance")
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
