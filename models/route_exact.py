@@ -37,6 +37,7 @@ from etop.solvers import Param, Solver, get_solver
 
 from .master import RouteMaster, solve_packing
 from .pricing import MAX_TARGETS, ClassPricer
+from .route_search import improve_plan
 
 PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
 BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
@@ -121,7 +122,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                 time_limit: float | None = None, warm_start: object = None,
                 incumbent_method: str = "greedy", max_enumerated_routes: int = 300_000,
                 max_labels: int = 2_000_000, beam: int = 200, columns_per_class: int = 40,
-                search_seconds: float = 2.0) -> Result:
+                search_seconds: float = 3.0) -> Result:
     """Prove the optimum of ``instance`` or return the best plan with a valid upper bound.
 
     ``warm_start``: a plan (Plan or list of routes, one per UAV) used as the first incumbent.
@@ -173,6 +174,15 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         return finish(OPTIMAL)
     offer(_heuristic_plan(instance, incumbent_method, seed, min(10.0, clock.remaining())))
     clock.phase("incumbent")
+    rng = np.random.default_rng(0 if seed is None else seed)
+
+    def local_search(seconds: float) -> None:
+        offer(improve_plan(instance, best_plan, rng, max(0.0, min(seconds, clock.remaining())),
+                           target=reachable_reward))
+        clock.phase("local_search")
+
+    if search_seconds > 0:
+        local_search(0.1 * search_seconds)
     if best >= reachable_reward - 1e-9:
         stats["proof"] = "collect_all"
         return finish(OPTIMAL)
@@ -222,7 +232,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     z_lp, pi, mu = master.solve()
     if converged:
         stats["bound_source"] = "cg_lp"
-    stats["lp_bound"] = round(min(bound, z_lp + BOUND_EPS) if converged else bound, 6)
+    stats["lp_bound"] = round(z_lp if converged else bound, 6)
     if integral:
         bound = math.floor(bound + BOUND_EPS)
     bound = min(bound, reachable_reward)
@@ -232,36 +242,47 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                                      time_limit=max(0.5, min(clock.remaining(), 30.0)))
     offer(problem.plan_of(chosen))
     clock.phase("column_mip")
-    if (proof := _proof(best, bound, reachable_reward)) is not None:
-        stats["proof"] = proof
-        return finish(OPTIMAL)
-    if not converged or clock.expired():
-        return finish(TIME_LIMIT)
-
-    # ---- reduced-cost enumeration --------------------------------------------------------
     dual_value = float(pi.sum() + (copies * mu).sum())
-    slack = 1.0 if integral else 0.0
-    threshold = best + slack - dual_value - PRICING_EPS * instance.num_uavs - BOUND_EPS
     values = np.concatenate([[0.0], problem.rewards - pi])
-    pool: list[tuple[int, tuple[int, ...]]] = []
-    for c, pricer in enumerate(problem.pricers):
-        complete, routes = pricer.enumerate(values, mu[c], threshold,
-                                            max_labels=max_labels)
-        pool.extend((c, route) for route in routes)
-        if not complete or len(pool) > max_enumerated_routes or clock.expired():
+
+    def enumerate_and_pack(label_cap: int) -> bool | None:
+        """Enumerate the routes that could beat the incumbent and pack them: True when that
+        proves the incumbent optimal, None when a limit stopped it."""
+        threshold = (best + (1.0 if integral else 0.0) - dual_value
+                     - PRICING_EPS * instance.num_uavs - BOUND_EPS)
+        pool: list[tuple[int, tuple[int, ...]]] = []
+        for c, pricer in enumerate(problem.pricers):
+            complete, routes = pricer.enumerate(values, mu[c], threshold, max_labels=label_cap)
+            pool.extend((c, route) for route in routes)
             stats["enumerated_routes"] = len(pool)
-            clock.phase("enumeration")
-            return finish(TIME_LIMIT)
-    stats["enumerated_routes"] = len(pool)
-    clock.phase("enumeration")
-    proven, value, chosen = solve_packing(problem.rewards, problem.copies, pool,
+            if not complete or len(pool) > max_enumerated_routes or clock.expired():
+                clock.phase("enumeration")
+                return None
+        clock.phase("enumeration")
+        proven, _, chosen = solve_packing(problem.rewards, problem.copies, pool,
                                           time_limit=None if time_limit is None
                                           else max(0.5, clock.remaining()))
-    offer(problem.plan_of(chosen))
-    clock.phase("enumeration_mip")
-    if proven:
-        stats["proof"] = "enumeration"
-        return finish(OPTIMAL)
+        offer(problem.plan_of(chosen))
+        clock.phase("enumeration_mip")
+        return proven or None
+
+    # A cheap enumeration first; only if it overflows does the local search get more time
+    # (with degenerate duals, bound = reachable reward, only a collect-all plan can prove it,
+    # so there the search gets the larger share) before the full enumeration.
+    degenerate = bound >= reachable_reward - 1e-9
+    attempts = [(min(max_labels, 200_000), 0.0),
+                (max_labels, search_seconds * (4.0 if degenerate else 1.0))]
+    for label_cap, seconds in attempts:
+        if seconds > 0:
+            local_search(seconds)
+        if (proof := _proof(best, bound, reachable_reward)) is not None:
+            stats["proof"] = proof
+            return finish(OPTIMAL)
+        if not converged or clock.expired():
+            return finish(TIME_LIMIT)
+        if enumerate_and_pack(label_cap):
+            stats["proof"] = "enumeration"
+            return finish(OPTIMAL)
     return finish(TIME_LIMIT)
 
 
@@ -287,5 +308,5 @@ SOLVER = Solver(
         "beam": Param(int, 200, low=0, help="labels per layer of the heuristic pricing "
                       "(0: exact pricing only)"),
         "columns_per_class": Param(int, 40, low=1, help="columns added per class and round"),
-        "search_seconds": Param(float, 2.0, low=0.0, help="time for the route local search"),
+        "search_seconds": Param(float, 3.0, low=0.0, help="time for the route local search"),
     })

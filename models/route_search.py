@@ -1,0 +1,190 @@
+"""Ruin-and-recreate local search over plans: the exact solver's incumbent finder.
+
+Each round removes a cluster of nearby visited targets (a random target and its nearest
+visited neighbours) or a random handful, re-inserts the unvisited targets by cheapest feasible
+insertion over all UAVs (largest reward first, random ties), then shortens every route with
+2-opt and relocation moves. A round is kept when it does not lose reward and does not lengthen
+the total route time by more than a small tolerance; a reward gain is always kept. Times follow
+the evaluator (no return leg; with an end point the last leg counts). Randomness comes only
+from the numpy Generator passed in.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from etop.instance import Instance
+from etop.plan import Plan
+
+
+@numba.njit(cache=True)
+def _route_time(travel, service, route, length, end):
+    if length == 0:
+        return 0.0
+    total = travel[0, route[0]] + service[route[0]]
+    for p in range(1, length):
+        total += travel[route[p - 1], route[p]] + service[route[p]]
+    if end >= 0:
+        total += travel[route[length - 1], end]
+    return total
+
+
+@numba.njit(cache=True)
+def _insertion_cost(travel, service, route, length, end, j, pos):
+    """Added time of inserting vertex j before position pos (pos == length: append)."""
+    prev = 0 if pos == 0 else route[pos - 1]
+    if pos < length:
+        nxt = route[pos]
+        return travel[prev, j] + service[j] + travel[j, nxt] - travel[prev, nxt]
+    if end >= 0:
+        return travel[prev, j] + service[j] + travel[j, end] - travel[prev, end]
+    return travel[prev, j] + service[j]
+
+
+@numba.njit(cache=True)
+def _improve_route(travel, service, route, length, end):
+    """2-opt and single-target relocation until no move shortens the route."""
+    best = _route_time(travel, service, route, length, end)
+    improved = True
+    trial = np.empty(length, dtype=np.int64)
+    while improved:
+        improved = False
+        for a in range(length - 1):
+            for b in range(a + 1, length):
+                trial[:length] = route[:length]
+                trial[a:b + 1] = route[a:b + 1][::-1]
+                t = _route_time(travel, service, trial, length, end)
+                if t < best - 1e-9:
+                    route[:length] = trial[:length]
+                    best, improved = t, True
+        for a in range(length):
+            for b in range(length):
+                if a == b:
+                    continue
+                trial[:length] = route[:length]
+                moved = trial[a]
+                if a < b:
+                    trial[a:b] = route[a + 1:b + 1]
+                else:
+                    trial[b + 1:a + 1] = route[b:a]
+                trial[b] = moved
+                t = _route_time(travel, service, trial, length, end)
+                if t < best - 1e-9:
+                    route[:length] = trial[:length]
+                    best, improved = t, True
+    return best
+
+
+@numba.njit(cache=True)
+def _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng):
+    order = np.flatnonzero(owner < 0)[1:] if owner.size > 0 else np.empty(0, np.int64)
+    keys = -reward[order] - 0.5 * rng.random(order.size)
+    order = order[np.argsort(keys)]
+    K = routes.shape[0]
+    for j in order:
+        best_cost, best_k, best_pos = np.inf, -1, -1
+        for k in range(K):
+            for pos in range(lengths[k] + 1):
+                cost = _insertion_cost(travel[k], service, routes[k], lengths[k], end, j, pos)
+                if times[k] + cost <= limit and cost < best_cost:
+                    best_cost, best_k, best_pos = cost, k, pos
+        if best_k >= 0:
+            k, L = best_k, lengths[best_k]
+            routes[k, best_pos + 1:L + 1] = routes[k, best_pos:L].copy()
+            routes[k, best_pos] = j
+            lengths[k] = L + 1
+            times[k] = _route_time(travel[k], service, routes[k], L + 1, end)
+            owner[j] = k
+
+
+@numba.njit(cache=True)
+def _remove(routes, lengths, owner, j):
+    k = owner[j]
+    L = lengths[k]
+    for p in range(L):
+        if routes[k, p] == j:
+            routes[k, p:L - 1] = routes[k, p + 1:L].copy()
+            break
+    lengths[k] = L - 1
+    owner[j] = -1
+
+
+@numba.njit(cache=True)
+def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, rng):
+    """Run ``rounds`` ruin-and-recreate rounds from ``routes``/``lengths`` (K x n, in place:
+    they end holding the best plan found). Returns the best reward."""
+    K, V = routes.shape[0], reward.size
+    owner = np.full(V, -1, dtype=np.int64)
+    owner[0] = -2
+    times = np.zeros(K)
+    for k in range(K):
+        for p in range(lengths[k]):
+            owner[routes[k, p]] = k
+        times[k] = _improve_route(travel[k], service, routes[k], lengths[k], end)
+    _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
+    best_routes, best_lengths = routes.copy(), lengths.copy()
+    best_reward = reward[owner >= 0].sum()
+    cur_routes, cur_lengths, cur_times = routes.copy(), lengths.copy(), times.copy()
+    cur_reward, cur_time = best_reward, times.sum()
+    for _ in range(rounds):
+        routes[:] = cur_routes
+        lengths[:] = cur_lengths
+        times[:] = cur_times
+        owner[1:] = -1
+        for k in range(K):
+            for p in range(lengths[k]):
+                owner[routes[k, p]] = k
+        visited = np.flatnonzero(owner >= 0)
+        if visited.size > 0:
+            size = 1 + rng.integers(0, max(1, min(10, visited.size // 3 + 1)))
+            if rng.random() < 0.7:
+                seed = visited[rng.integers(0, visited.size)]
+                near = visited[np.argsort(dist[seed, visited])[:size]]
+            else:
+                near = visited[rng.permutation(visited.size)[:size]]
+            for j in near:
+                _remove(routes, lengths, owner, j)
+            for k in range(K):
+                times[k] = _improve_route(travel[k], service, routes[k], lengths[k], end)
+        _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
+        for k in range(K):
+            times[k] = _improve_route(travel[k], service, routes[k], lengths[k], end)
+        _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
+        new_reward, new_time = reward[owner >= 0].sum(), times.sum()
+        if new_reward > cur_reward or (new_reward == cur_reward
+                                       and new_time <= cur_time * 1.01):
+            cur_routes[:], cur_lengths[:], cur_times[:] = routes, lengths, times
+            cur_reward, cur_time = new_reward, new_time
+            if cur_reward > best_reward:
+                best_routes[:], best_lengths[:] = routes, lengths
+                best_reward = cur_reward
+    routes[:] = best_routes
+    lengths[:] = best_lengths
+    return best_reward
+
+
+def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, seconds: float,
+                 *, target: float = np.inf, chunk: int = 200) -> Plan:
+    """Search from ``plan`` for about ``seconds`` (in chunks of ``chunk`` rounds), stopping
+    early once the reward reaches ``target``; returns the best plan found. The result's
+    feasibility is for the evaluator to confirm."""
+    n, K = instance.n, instance.num_uavs
+    routes = np.zeros((K, max(1, n)), dtype=np.int64)
+    lengths = np.zeros(K, dtype=np.int64)
+    for k, route in enumerate(plan.routes):
+        routes[k, : len(route)] = route
+        lengths[k] = len(route)
+    end = n + 1 if instance.end is not None else -1
+    reward = np.ascontiguousarray(instance.reward_with_depot[: n + 1])
+    args = (np.ascontiguousarray(instance.travel_time), np.ascontiguousarray(
+        instance.service_with_depot), reward, np.ascontiguousarray(instance.dist))
+    limit = instance.tmax + instance.tolerance
+    deadline = time.perf_counter() + seconds
+    while True:
+        found = search(*args, routes, lengths, limit, end, chunk, rng)
+        if found >= target - 1e-9 or time.perf_counter() >= deadline:
+            break
+    return Plan([tuple(int(t) for t in routes[k, : lengths[k]]) for k in range(K)])
