@@ -166,6 +166,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     spec = BENCHMARK
+    methods = _names(args.methods) if args.methods else list(spec.methods)
+    limits = {method: spec.time_limits.get(method) for method in methods}
+    params = {method: spec.params[method] for method in methods if method in spec.params}
     out = Path(args.out)
     seeds_override = parse_seeds(args.seeds) if args.seeds else None
     executor = _executor(args)
@@ -175,18 +178,17 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         instances = suite(entry.name)[: args.limit_instances]
         seeds = seeds_override if seeds_override is not None else entry.seeds
         begin = time.perf_counter()
-        results = run_batch(instances, spec.methods, seeds, executor,
-                            out / "benchmark" / f"{entry.name}.jsonl",
-                            time_limit=spec.time_limits, params=spec.params, jobs=args.jobs,
-                            progress=not args.quiet)
+        results = run_batch(instances, methods, seeds, executor,
+                            out / "benchmark" / f"{entry.name}.jsonl", time_limit=limits,
+                            params=params, jobs=args.jobs, progress=not args.quiet)
         elapsed = time.perf_counter() - begin
         lines.append(f"| {entry.name} | {len(instances)} | {seeds} | {len(results)} | "
                      f"{sum(r.status == ERROR for r in results)} | {elapsed:.0f} |")
         print(f"{entry.name}: {len(results)} runs, {elapsed:.0f} s", file=sys.stderr)
     wall = time.time() - started
-    report = build_report(read_results(out / "benchmark"), methods=spec.methods)
+    report = build_report(read_results(out / "benchmark"), methods=methods)
     write_report(report, out, plots=not args.no_plots)
-    limits = ", ".join(f"{m} {spec.time_limits.get(m, 'none')} s" for m in spec.methods)
+    limit_text = ", ".join(f"{m} {limits[m]} s" if limits[m] else f"{m} none" for m in methods)
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"
     (out / "benchmark.md").write_text(
         "# Benchmark run\n\n"
@@ -196,7 +198,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         f"Started {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(started))}; wall time "
         f"of this invocation {wall / 60:.1f} min (runs already recorded are not rerun; the "
         f"per-suite times below are for the runs done in this invocation).\n\n"
-        f"Methods: {', '.join(spec.methods)}; time limits per run: {limits}; "
+        f"Methods: {', '.join(methods)}; time limits per run: {limit_text}; "
         "deterministic methods run once per instance.\n\n"
         "| suite | instances | seeds | runs | errors | seconds |\n|---|---|---|---|---|---|\n"
         + "\n".join(lines) + "\n", encoding="utf-8")
@@ -235,6 +237,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("benchmark", help="rerun the committed benchmark into a folder")
     p.add_argument("--out", "-o", default="results", help="folder (default results)")
     p.add_argument("--seeds", help="override every suite's seed count (e.g. 1 for a smoke run)")
+    p.add_argument("--methods", "-m", help="comma list: a subset of the benchmark's methods "
+                   "(or others, without time limits) for smoke runs")
     p.add_argument("--limit-instances", type=int, metavar="N",
                    help="only the first N instances of each suite (smoke runs)")
     p.add_argument("--no-plots", action="store_true", help="tables only")

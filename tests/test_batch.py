@@ -196,4 +196,16 @@ def test_cli_batch_and_report(tmp_path, capsys):
     assert "METHOD.KEY=VALUE" in capsys.readouterr().err
 
 
+def test_cli_benchmark_smoke_run(tmp_path, capsys):
+    args = ["benchmark", "--out", str(tmp_path), "--methods", "greedy", "--seeds", "1",
+            "--limit-instances", "1", "--jobs", "1", "--quiet", "--no-plots"]
+    assert main(args) == 0
+    files = sorted(p.name for p in (tmp_path / "benchmark").iterdir())
+    assert files == sorted(f"{name}.jsonl" for name in
+                           ("small", "medium", "large", "medium-tight", "large-tight"))
+    assert capsys.readouterr().out.startswith("| method | small gap | medium gap |")
+    assert "| large-tight | 1 | 1 | 1 | 0 |" in (tmp_path / "benchmark.md").read_text()
+    assert (tmp_path / "report.md").exists()
+
+
 assert batch_solvers.slow  # registered at import, used by name above
