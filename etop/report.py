@@ -98,7 +98,9 @@ def instance_bounds(results: Iterable[Result],
         elif tightest is not None:
             proven = best_reward >= tightest.bound - REWARD_TOLERANCE
             value = tightest.bound
-            source = f"{'optimal' if proven else 'bound'} ({tightest.method})"
+            how = tightest.stats.get("bound_source") if isinstance(tightest.stats, dict) else None
+            origin = f"{tightest.method}: {how}" if how else tightest.method
+            source = f"{'optimal' if proven else 'bound'} ({origin})"
         else:
             instance = known_instance(name, instances or {})
             value = None if instance is None else instance.reachable_reward
@@ -134,21 +136,16 @@ class Report:
     """Tables as lists of row dicts (column name -> value), ready for CSV and Markdown.
 
     ``summary``: one row per (scale, method); ``per_instance``: one row per (instance,
-    method); ``bounds``: one row per instance. ``results`` are the runs the report covers.
+    method); ``bounds``: the UB of each instance. ``results`` are the runs the report covers;
+    ``scales`` and ``methods`` give the order of rows, columns and plot series.
     """
 
     results: list[Result]
     bounds: dict[str, Bound]
     summary: list[dict[str, Any]]
     per_instance: list[dict[str, Any]]
-
-    @property
-    def scales(self) -> list[str]:
-        return list(dict.fromkeys(row["scale"] for row in self.summary))
-
-    @property
-    def methods(self) -> list[str]:
-        return list(dict.fromkeys(row["method"] for row in self.summary))
+    scales: list[str]
+    methods: list[str]
 
     def bound_rows(self) -> list[dict[str, Any]]:
         return [{"scale": scale_of(b.instance), "instance": b.instance, "ub": b.value,
@@ -203,7 +200,7 @@ def build_report(results: Iterable[Result], instances: Mapping[str, Instance] | 
                                      "method": method, **_stats(runs, bounds),
                                      "ub": bounds[name].value,
                                      "ub_source": bounds[name].source})
-    return Report(unique, bounds, summary, per_instance)
+    return Report(unique, bounds, summary, per_instance, scales, methods)
 
 
 # ---- output --------------------------------------------------------------------------------
