@@ -60,62 +60,91 @@ class Tables:
 
 
 @njit(cache=True)
+def _lehmer(digits, n, rest, out):
+    """Decode one Lehmer code ``digits`` (length m <= n) into ``out`` (n ids); ``rest`` is
+    scratch. A plain shift of the remaining ids measured faster here than a Fenwick tree for n
+    up to ~100; unsigned indices (no negative-index wraparound) and int32 ids make the shift
+    ~1.7x faster."""
+    m = digits.shape[0]
+    one = uint64(1)
+    for i in range(n):
+        rest[i] = i + 1
+    for i in range(n):
+        j = uint64(digits[i]) if i < m else uint64(0)
+        out[i] = rest[j]
+        end = uint64(n - 1 - i)
+        while j < end:
+            rest[j] = rest[j + one]
+            j += one
+
+
+@njit(cache=True)
+def _fly(order, cuts, dist, speeds, service, reward, end_dist, limit, bounds, kept):
+    """Reward of one ordering split by ``cuts``; fills ``kept`` (route lengths, one a UAV)."""
+    n = order.shape[0]
+    num_uavs = speeds.shape[0]
+    # Insertion sort of the cut points into bounds[1:K] (K is small; no allocation).
+    bounds[0] = 0
+    for c in range(num_uavs - 1):
+        value, slot = cuts[c], c + 1
+        while slot > 1 and bounds[slot - 1] > value:
+            bounds[slot] = bounds[slot - 1]
+            slot -= 1
+        bounds[slot] = value
+    bounds[num_uavs] = n
+    total = 0.0
+    for k in range(num_uavs):
+        speed = speeds[k]
+        clock = 0.0
+        previous = 0
+        position = bounds[k]
+        while position < bounds[k + 1]:
+            target = order[position]
+            clock += dist[previous, target] / speed + service[target]
+            if clock + end_dist[target] / speed > limit:
+                break
+            total += reward[target]
+            previous = target
+            position += 1
+        kept[k] = position - bounds[k]
+    return total
+
+
+@njit(cache=True)
 def orderings(codes: np.ndarray, n: int) -> np.ndarray:
     """Lehmer codes (P, m) with m <= n -> orderings (P, n) of target ids 1..n.
 
-    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it. A plain
-    shift of the remaining ids measured faster here than a Fenwick tree for n up to ~100;
-    unsigned indices (no negative-index wraparound) and int32 ids make the shift ~1.7x faster.
+    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it.
     """
-    population, m = codes.shape
-    out = np.empty((population, n), dtype=np.int64)
+    out = np.empty((codes.shape[0], n), dtype=np.int64)
     rest = np.empty(n, dtype=np.int32)
-    one = uint64(1)
-    for p in range(population):
-        for i in range(n):
-            rest[i] = i + 1
-        for i in range(n):
-            j = uint64(codes[p, i]) if i < m else uint64(0)
-            out[p, i] = rest[j]
-            end = uint64(n - 1 - i)
-            while j < end:
-                rest[j] = rest[j + one]
-                j += one
+    for p in range(codes.shape[0]):
+        _lehmer(codes[p], n, rest, out[p])
     return out
 
 
 @njit(cache=True)
 def _score(orders, cuts, dist, speeds, service, reward, end_dist, limit, kept):
-    population, n = orders.shape
-    num_uavs = speeds.shape[0]
-    bounds = np.empty(num_uavs + 1, dtype=np.int64)
-    rewards = np.zeros(population)
-    for p in range(population):
-        # Insertion sort of the cut points into bounds[1:K] (K is small; no allocation).
-        bounds[0] = 0
-        for c in range(num_uavs - 1):
-            value, slot = cuts[p, c], c + 1
-            while slot > 1 and bounds[slot - 1] > value:
-                bounds[slot] = bounds[slot - 1]
-                slot -= 1
-            bounds[slot] = value
-        bounds[num_uavs] = n
-        total = 0.0
-        for k in range(num_uavs):
-            speed = speeds[k]
-            clock = 0.0
-            previous = 0
-            position = bounds[k]
-            while position < bounds[k + 1]:
-                target = orders[p, position]
-                clock += dist[previous, target] / speed + service[target]
-                if clock + end_dist[target] / speed > limit:
-                    break
-                total += reward[target]
-                previous = target
-                position += 1
-            kept[p, k] = position - bounds[k]
-        rewards[p] = total
+    bounds = np.empty(speeds.shape[0] + 1, dtype=np.int64)
+    rewards = np.empty(orders.shape[0])
+    for p in range(orders.shape[0]):
+        rewards[p] = _fly(orders[p], cuts[p], dist, speeds, service, reward, end_dist, limit,
+                          bounds, kept[p])
+    return rewards
+
+
+@njit(cache=True)
+def _rewards(codes, cuts, dist, speeds, service, reward, end_dist, limit):
+    n = dist.shape[0] - 1
+    bounds = np.empty(speeds.shape[0] + 1, dtype=np.int64)
+    kept = np.empty(speeds.shape[0], dtype=np.int64)
+    rest = np.empty(n, dtype=np.int32)
+    order = np.empty(n, dtype=np.int64)
+    rewards = np.empty(codes.shape[0])
+    for p in range(codes.shape[0]):
+        _lehmer(codes[p], n, rest, order)
+        rewards[p] = _fly(order, cuts[p], dist, speeds, service, reward, end_dist, limit,
+                          bounds, kept)
     return rewards
 
 
@@ -126,10 +155,16 @@ def score(tables: Tables, orders: np.ndarray, cuts: np.ndarray) -> tuple[np.ndar
     """
     population = orders.shape[0]
     kept = np.empty((population, tables.speeds.size), dtype=np.int64)
-    cuts = np.ascontiguousarray(cuts, dtype=np.int64).reshape(population, -1)
-    rewards = _score(orders, cuts, tables.dist, tables.speeds, tables.service, tables.reward,
-                     tables.end_dist, tables.limit, kept)
+    rewards = _score(orders, cuts.reshape(population, -1), tables.dist, tables.speeds,
+                     tables.service, tables.reward, tables.end_dist, tables.limit, kept)
     return rewards, kept
+
+
+def rewards(tables: Tables, codes: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """Rewards (P,) of Lehmer codes (P, m) split by cut points (P, K-1), in one pass (the same
+    numbers as ``score(tables, orderings(codes, n), cuts)[0]``, without the orderings)."""
+    return _rewards(codes, cuts.reshape(codes.shape[0], -1), tables.dist, tables.speeds,
+                    tables.service, tables.reward, tables.end_dist, tables.limit)
 
 
 def routes(order: np.ndarray, cuts: np.ndarray, kept: np.ndarray) -> list[list[int]]:

@@ -34,41 +34,74 @@ from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
 
 
-@njit(cache=True)
-def _breed(rng, pop, highs, num_cuts, crossover_rate, mutation_rate):
-    """Parents followed by offspring, after crossover and mutation, and which rows changed.
+def _draws_needed(pop_size: int, length: int) -> int:
+    """Most uniforms one ``_breed`` call can consume (every gene mutated: a gap and a value)."""
+    pairs = pop_size // 2
+    return pop_size + 3 * pairs + 2 * (pop_size + 2 * pairs) * length + 1
 
-    Crossover draws, for each pair in order, one uniform and, if it crosses, x1 then x2;
-    mutation then walks the rows' genes in order and redraws each with probability
-    ``mutation_rate``.
+
+@njit(cache=True)
+def _breed(uniforms, cursor, previous, previous_fit, pop_size, select, highs, num_cuts,
+           crossover_rate, mutation_rate):
+    """One generation's trial population: parents followed by offspring, after crossover and
+    mutation, with the parents' fitness carried over, the rows that changed, and the new cursor.
+
+    Random numbers are read from ``uniforms`` (U[0, 1) draws of the run's Generator) from
+    ``cursor`` on: passing the Generator itself to numba costs more than the generation.
+
+    With ``select``, the ``pop_size`` parents are first drawn from ``previous`` by roulette on
+    ``previous_fit`` (the first row whose running sum reaches the draw; row 0 if all are 0);
+    otherwise ``previous`` is the parent population. Crossover draws, for each pair in order,
+    one uniform and, if it crosses, x1 then x2; mutation then walks the rows' genes in order and
+    redraws each with probability ``mutation_rate``.
     """
-    size, length = pop.shape
-    pairs = size // 2
-    trial = np.empty((size + 2 * pairs, length), dtype=np.int64)
-    trial[:size] = pop
-    changed = np.zeros(size + 2 * pairs, dtype=np.bool_)
-    rows = size
+    length = previous.shape[1]
+    pairs = pop_size // 2
+    trial = np.empty((pop_size + 2 * pairs, length), dtype=np.int64)
+    fitness = np.zeros(pop_size + 2 * pairs)
+    if select:
+        wheel = np.cumsum(previous_fit)
+        for row in range(pop_size):
+            chosen = np.searchsorted(wheel, uniforms[cursor] * wheel[-1])
+            cursor += 1
+            trial[row] = previous[chosen]
+            fitness[row] = previous_fit[chosen]
+    else:
+        trial[:pop_size] = previous
+        fitness[:pop_size] = previous_fit
+    changed = np.zeros(pop_size + 2 * pairs, dtype=np.bool_)
+    rows = pop_size
     ordering_genes = length - num_cuts
     for pair in range(pairs):
-        if rng.random() < crossover_rate:
-            x1 = rng.integers(0, max(num_cuts, 1))
-            x2 = min(num_cuts + rng.integers(1, max(ordering_genes, 1) + 1), length)
-            trial[rows] = pop[2 * pair]
-            trial[rows + 1] = pop[2 * pair + 1]
-            trial[rows, x1:x2] = pop[2 * pair + 1, x1:x2]
-            trial[rows + 1, x1:x2] = pop[2 * pair, x1:x2]
+        crossing = uniforms[cursor] < crossover_rate
+        cursor += 1
+        if crossing:
+            x1 = int(uniforms[cursor] * max(num_cuts, 1))
+            x2 = min(num_cuts + 1 + int(uniforms[cursor + 1] * max(ordering_genes, 1)), length)
+            cursor += 2
+            first, second = trial[2 * pair], trial[2 * pair + 1]
+            trial[rows] = first
+            trial[rows + 1] = second
+            trial[rows, x1:x2] = second[x1:x2]
+            trial[rows + 1, x1:x2] = first[x1:x2]
             changed[rows] = changed[rows + 1] = True
             rows += 2
     if mutation_rate > 0.0 and length > 0:
         # Independent per-gene mutations, drawn as geometric gaps between mutated genes
         # (the same distribution as one uniform per gene, ~1/rate times fewer draws).
-        slot = rng.geometric(mutation_rate) - 1
-        while slot < rows * length:
+        # A gap is 1 + floor(log(1-u) / log(1-rate)) by inversion (always 1 at rate 1).
+        scale = 0.0 if mutation_rate >= 1.0 else 1.0 / np.log1p(-mutation_rate)
+        # Positions stay floats until known to be in range (a tiny rate gives huge gaps).
+        position = np.log1p(-uniforms[cursor]) * scale
+        cursor += 1
+        while position < rows * length:
+            slot = int(position)
             row, gene = slot // length, slot % length
-            trial[row, gene] = rng.integers(0, highs[gene] + 1)
+            trial[row, gene] = int(uniforms[cursor] * (highs[gene] + 1))
             changed[row] = True
-            slot += rng.geometric(mutation_rate)
-    return trial[:rows], changed[:rows]
+            position = slot + 1 + np.log1p(-uniforms[cursor + 1]) * scale
+            cursor += 2
+    return trial[:rows], fitness[:rows], changed[:rows], cursor
 
 
 def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float | None = None,
@@ -83,38 +116,37 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
     # Inclusive upper bound of every gene: cut points in [0, n], Lehmer digit j in [0, n-1-j].
     highs = np.concatenate([np.full(num_cuts, n), n - 1 - np.arange(max(n - 1, 0))])
 
-    def fitness(genes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        orders = decode.orderings(genes[:, num_cuts:], n)
-        rewards, kept = decode.score(tables, orders, genes[:, :num_cuts])
-        return rewards, orders, kept
+    def fitness(genes: np.ndarray) -> np.ndarray:
+        return decode.rewards(tables, genes[:, num_cuts:], genes[:, :num_cuts])
 
-    pop = rng.integers(0, highs + 1, size=(pop_size, highs.size))
-    pop_fit = fitness(pop)[0]
-    best_fit, best_genes = -1.0, pop[0]
+    trial = rng.integers(0, highs + 1, size=(pop_size, highs.size))
+    need = _draws_needed(pop_size, highs.size)
+    uniforms, cursor = rng.random(0), 0
+    trial_fit = fitness(trial)
+    best_fit, best_genes = -1.0, trial[0]
     history: list[list[float]] = []
     stall = generations = 0
     status = FEASIBLE
     while stall < stall_generations and (max_generations is None or generations < max_generations):
-        trial, changed = _breed(rng, pop, highs, num_cuts, crossover_rate, mutation_rate)
-        trial_fit = np.zeros(trial.shape[0])
-        trial_fit[:pop_size] = pop_fit
+        if uniforms.size - cursor < need:
+            uniforms, cursor = rng.random(max(16 * need, 1 << 16)), 0
+        trial, trial_fit, changed, cursor = _breed(
+            uniforms, cursor, trial, trial_fit, pop_size, generations > 0, highs, num_cuts,
+            crossover_rate, mutation_rate)
         if changed.any():
-            trial_fit[changed] = fitness(trial[changed])[0]
+            trial_fit[changed] = fitness(trial[changed])
         generations += 1
         top = int(np.argmax(trial_fit))
         if trial_fit[top] > best_fit:
             best_fit, best_genes, stall = float(trial_fit[top]), trial[top].copy(), 0
         else:
             stall += 1
-        # Roulette over parents + offspring (the first index whose running sum reaches the draw).
-        wheel = np.cumsum(trial_fit)
-        chosen = np.searchsorted(wheel, rng.random(pop_size) * wheel[-1], side="left")
-        pop, pop_fit = trial[chosen], trial_fit[chosen]
         history.append([time.perf_counter() - start, best_fit])
         if time_limit is not None and time.perf_counter() - start >= time_limit:
             status = TIME_LIMIT
             break
-    _, orders, kept = fitness(best_genes[None, :])
+    orders = decode.orderings(best_genes[None, num_cuts:], n)
+    _, kept = decode.score(tables, orders, best_genes[None, :num_cuts])
     plan = decode.routes(orders[0], best_genes[:num_cuts], kept[0])
     return Result.from_plan(instance, "ga", plan, status, history=history,
                             seconds=time.perf_counter() - start,

@@ -180,3 +180,21 @@ def test_aco_heuristic_is_the_papers_formula_and_stays_finite():
     assert np.isfinite(h).all() and np.all(h[:, :, 1:] > 0)
     result = etop.solve(degenerate, "aco", seed=1, **BUDGETS["aco"])
     assert result.reward == degenerate.total_reward
+
+
+def test_ga_mutation_hits_each_gene_with_the_given_rate():
+    from etop.heuristics.ga import _breed, _draws_needed
+
+    rng = np.random.default_rng(0)
+    pop_size, length, rate = 1000, 50, 0.05
+    parents = np.zeros((pop_size, length), dtype=np.int64)
+    highs = np.full(length, 10**9)  # a redrawn gene is then almost surely non-zero
+    uniforms = rng.random(_draws_needed(pop_size, length))
+    trial, fitness, changed, cursor = _breed(uniforms, 0, parents, np.ones(pop_size), pop_size,
+                                             False, highs, 0, 0.0, rate)
+    assert trial.shape == (pop_size, length) and np.all(fitness == 1)
+    mutated = trial != 0
+    assert abs(mutated.mean() - rate) < 0.004  # about 4 standard deviations
+    assert abs(mutated[:, 0].mean() - rate) < 0.03 and abs(mutated[:, -1].mean() - rate) < 0.03
+    assert np.array_equal(changed, mutated.any(axis=1))
+    assert cursor == 1 + 2 * mutated.sum()
