@@ -197,4 +197,4 @@ def test_ga_mutation_hits_each_gene_with_the_given_rate():
     assert abs(mutated.mean() - rate) < 0.004  # about 4 standard deviations
     assert abs(mutated[:, 0].mean() - rate) < 0.03 and abs(mutated[:, -1].mean() - rate) < 0.03
     assert np.array_equal(changed, mutated.any(axis=1))
-    assert cursor == 1 + 2 * mutated.sum()
+    assert cursor == pop_size // 2 + 1 + 2 * mutated.sum()  # pair draws, first gap, 2 a hit
