@@ -17,7 +17,9 @@ first failure, so no later target of the segment can score either). The fit test
 ``T_max + tolerance / 2``: half the evaluator's slack, so summing in another order can never
 turn a kept route into one the evaluator rejects.
 
-The kernels are numba-compiled (``cache=True``): one call scores a whole population.
+The kernels are numba-compiled (``cache=True``): one call scores a whole population
+(:func:`rewards` fuses decoding and scoring; :func:`orderings`, :func:`score` and :func:`routes`
+rebuild a plan).
 """
 
 from __future__ import annotations

@@ -92,12 +92,8 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
     swarm = 2 * dim if particles is None else particles
     rounds = 40 * dim if iterations is None else iterations
 
-    def decoded(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        codes, cuts = _encode(x, n)
-        return decode.orderings(codes, n), cuts
-
     def fitness(x: np.ndarray) -> np.ndarray:
-        return decode.score(tables, *decoded(x))[0]
+        return decode.rewards(tables, *_encode(x, n))
 
     x = rng.random((swarm, dim))
     v = rng.uniform(0.0, init_velocity, size=(swarm, dim))
@@ -152,7 +148,8 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
         if time_limit is not None and time.perf_counter() - start >= time_limit:
             status = TIME_LIMIT
             break
-    orders, cuts = decoded(gbest[None, :])
+    codes, cuts = _encode(gbest[None, :], n)
+    orders = decode.orderings(codes, n)
     _, kept = decode.score(tables, orders, cuts)
     plan = decode.routes(orders[0], cuts[0], kept[0])
     return Result.from_plan(instance, "pso", plan, status, history=history,
