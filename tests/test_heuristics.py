@@ -157,6 +157,7 @@ def test_decoder_matches_a_per_route_recomputation():
         cuts = rng.integers(0, n + 1, size=(population, K - 1))
         orders = decode.orderings(digits, n)
         rewards, kept = decode.score(tables, orders, cuts)
+        assert np.array_equal(decode.rewards(tables, digits, cuts), rewards)
         for p in range(population):
             assert orders[p].tolist() == lehmer(digits[p].tolist(), n)
             expected = per_route_decode(instance, orders[p].tolist(), cuts[p].tolist())
