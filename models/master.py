@@ -8,12 +8,14 @@ the route's reward. :class:`RouteMaster` keeps the LP warm while columns are add
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import highspy
 import numpy as np
 
 INF = highspy.kHighsInf
+LARGE_POOL = 20_000
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
 
 
@@ -83,13 +85,22 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int],
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
     n = int(rewards.size)
-    model = _new_model(n, copies)
-    for cls, route in columns:
-        _add_column(model, n, cls, route, rewards[np.asarray(route) - 1].sum())
     if not columns:
         return True, 0.0, []
+    model = _new_model(n, copies)
+    lengths = np.array([len(route) + 1 for _, route in columns], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32)
+    index = np.fromiter(itertools.chain.from_iterable(
+        (*(t - 1 for t in route), n + cls) for cls, route in columns),
+        dtype=np.int32, count=int(lengths.sum()))
+    cost = np.array([rewards[np.asarray(route) - 1].sum() for _, route in columns])
+    model.addCols(len(columns), cost, np.zeros(len(columns)), np.full(len(columns), INF),
+                  index.size, starts, index, np.ones(index.size))
     model.changeColsIntegrality(len(columns), np.arange(len(columns), dtype=np.int32),
                                 np.full(len(columns), highspy.HighsVarType.kInteger))
+    if len(columns) > LARGE_POOL:
+        # HiGHS presolve on a huge pool can run far past the time limit without checking it.
+        model.setOptionValue("presolve", "off")
     model.setOptionValue("mip_rel_gap", 0.0)
     model.setOptionValue("mip_abs_gap", 1e-6)
     if time_limit is not None:

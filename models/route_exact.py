@@ -120,7 +120,7 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
 
 def solve_exact(instance: Instance, *, seed: int | None = None,
                 time_limit: float | None = None, warm_start: object = None,
-                incumbent_method: str = "greedy", max_enumerated_routes: int = 300_000,
+                incumbent_method: str = "greedy", max_enumerated_routes: int = 100_000,
                 max_labels: int = 2_000_000, beam: int = 200, columns_per_class: int = 40,
                 search_seconds: float = 3.0) -> Result:
     """Prove the optimum of ``instance`` or return the best plan with a valid upper bound.
@@ -283,6 +283,11 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         if enumerate_and_pack(label_cap):
             stats["proof"] = "enumeration"
             return finish(OPTIMAL)
+    if time_limit is not None and search_seconds > 0:
+        local_search(clock.remaining())
+        if (proof := _proof(best, bound, reachable_reward)) is not None:
+            stats["proof"] = proof
+            return finish(OPTIMAL)
     return finish(TIME_LIMIT)
 
 
@@ -301,7 +306,7 @@ SOLVER = Solver(
         "warm_start": Param(object, None, help="a plan (list of routes) as first incumbent"),
         "incumbent_method": Param(str, "greedy", help="registered heuristic for the first "
                                   "incumbent ('none' to skip)"),
-        "max_enumerated_routes": Param(int, 300_000, low=0,
+        "max_enumerated_routes": Param(int, 100_000, low=0,
                                        help="give up (status time_limit) beyond this many "
                                        "enumerated routes"),
         "max_labels": Param(int, 2_000_000, low=1000, help="label cap per labelling run"),

@@ -1,0 +1,175 @@
+"""The route-based exact solver against the brute-force oracle, and each of its proof paths."""
+
+from __future__ import annotations
+
+import itertools
+
+import highspy
+import numpy as np
+import pytest
+from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance
+
+import etop
+from etop import EtopError, Instance, evaluate
+
+QUICK = {"search_seconds": 0.2}
+
+
+def _check(instance: Instance, result: etop.Result) -> None:
+    """Every returned plan is feasible for the evaluator and below the reported bound."""
+    evaluation = evaluate(instance, result.plan)
+    assert evaluation.feasible, evaluation.violations
+    assert evaluation.reward == result.reward
+    assert result.bound is not None and result.bound >= result.reward - 1e-9
+    for key in ("bound_source", "lp_bound", "gap", "columns", "enumerated_routes", "proof",
+                "phase_seconds"):
+        assert key in result.stats
+
+
+@pytest.mark.parametrize("end_point", [False, True])
+def test_agrees_with_brute_force_on_random_tiny_instances(end_point: bool) -> None:
+    rng = np.random.default_rng(4 + end_point)
+    proofs = set()
+    for i in range(120 if not end_point else 60):
+        instance = random_tiny_instance(rng, f"tiny-{i}")
+        if end_point:
+            instance = instance.replace(end=tuple(float(v) for v in rng.integers(-30, 31, 2)),
+                                        tmax=instance.tmax * 1.5)
+        optimum, _ = brute_force_optimum(instance)
+        # Odd runs start from nothing, so column generation and enumeration do the work.
+        params = QUICK if i % 2 == 0 else {"incumbent_method": "none", "search_seconds": 0.0}
+        result = etop.solve(instance, "exact", **params)
+        _check(instance, result)
+        assert result.status == "optimal", (i, result.stats)
+        assert result.reward == pytest.approx(optimum), (i, result.stats)
+        assert result.bound == pytest.approx(optimum)
+        proofs.add(result.stats["proof"])
+    assert {"collect_all", "floor_lp"} <= proofs
+
+
+def _all_routes_lp(instance: Instance) -> float:
+    """LP value of the set-packing master over every feasible route (one order per target
+    set suffices: the column depends only on the set), by brute force."""
+    n = instance.n
+    limit = instance.tmax + instance.tolerance
+    classes = instance.speed_classes()
+    model = highspy.Highs()
+    model.setOptionValue("output_flag", False)
+    model.changeObjectiveSense(highspy.ObjSense.kMaximize)
+    rows = n + len(classes)
+    upper = np.array([1.0] * n + [float(len(uavs)) for _, uavs in classes])
+    model.addRows(rows, np.full(rows, -highspy.kHighsInf), upper, 0,
+                  np.zeros(rows, dtype=np.int32), np.array([], dtype=np.int32), np.array([]))
+    for c, (_, uavs) in enumerate(classes):
+        times, _ = _fastest_orders(instance, uavs[0])
+        for mask in range(1, 1 << n):
+            if times[mask] <= limit:
+                members = [t for t in range(n) if mask >> t & 1]
+                index = np.array(members + [n + c], dtype=np.int32)
+                model.addCol(float(instance.reward[members].sum()), 0.0, highspy.kHighsInf,
+                             index.size, index, np.ones(index.size))
+    model.run()
+    return float(model.getInfo().objective_function_value) if model.getNumCol() else 0.0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_column_generation_lp_equals_the_lp_over_all_routes(seed: int) -> None:
+    instance = etop.generate("small", seed, num_uavs=3, num_targets=10, map_size=1600)
+    if seed % 2:
+        instance = instance.replace(end=(150.0, -100.0))
+    result = etop.solve(instance, "exact", incumbent_method="none", search_seconds=0.0)
+    _check(instance, result)
+    assert result.stats["bound_source"] in ("cg_lp", "optimum")
+    assert result.stats["lp_bound"] == pytest.approx(_all_routes_lp(instance), abs=1e-5)
+
+
+def _small(name: str) -> Instance:
+    return etop.suite_instance(name)
+
+
+def test_proof_by_floor_of_the_lp_bound() -> None:
+    instance = _small("small-03")
+    result = etop.solve(instance, "exact", **QUICK)
+    _check(instance, result)
+    assert (result.status, result.stats["proof"]) == ("optimal", "floor_lp")
+    assert result.stats["lp_bound"] < instance.reachable_reward
+    assert result.reward == np.floor(result.stats["lp_bound"] + 1e-6)
+
+
+def test_proof_by_enumeration() -> None:
+    instance = _small("small-09")
+    result = etop.solve(instance, "exact", **QUICK)
+    _check(instance, result)
+    assert (result.status, result.stats["proof"]) == ("optimal", "enumeration")
+    assert result.stats["enumerated_routes"] > 0
+    assert result.reward < np.floor(result.stats["lp_bound"] + 1e-6)
+
+
+def test_proof_by_collecting_every_reachable_target() -> None:
+    instance = _small("small-02")
+    result = etop.solve(instance, "exact", **QUICK)
+    _check(instance, result)
+    assert (result.status, result.stats["proof"]) == ("optimal", "collect_all")
+    assert result.reward == instance.reachable_reward == result.bound
+
+
+def test_enumeration_limit_gives_a_valid_bound_and_time_limit_status() -> None:
+    instance = _small("small-09")
+    proven = etop.solve(instance, "exact", **QUICK)
+    result = etop.solve(instance, "exact", max_enumerated_routes=0, **QUICK)
+    _check(instance, result)
+    assert result.status == "time_limit" and result.stats["proof"] is None
+    assert result.bound >= proven.reward
+    assert result.stats["bound_source"] == "cg_lp"
+
+
+def test_time_limit_is_respected_with_a_valid_bound() -> None:
+    instance = _small("small-05")
+    result = etop.solve(instance, "exact", time_limit=0.05, incumbent_method="none")
+    _check(instance, result)
+    assert result.status in ("time_limit", "optimal")
+    assert result.bound >= 154  # the proven optimum of small-05 (results/optima_small.csv)
+
+
+@pytest.mark.parametrize("n", [0, 4])
+def test_nothing_reachable_is_optimal_with_reward_zero(n: int) -> None:
+    instance = etop.generate("small", 1, num_uavs=2, num_targets=n, tmax=1.0)
+    result = etop.solve(instance, "exact")
+    _check(instance, result)
+    assert (result.status, result.reward, result.bound) == ("optimal", 0.0, 0.0)
+    assert result.stats["bound_source"] == "optimum"
+
+
+def test_warm_start_and_equal_speed_uavs_get_their_own_routes() -> None:
+    rng = np.random.default_rng(11)
+    instance = random_tiny_instance(rng).replace(speeds=[2.0, 2.0, 2.0])
+    optimum, plan = brute_force_optimum(instance)
+    result = etop.solve(instance, "exact", warm_start=plan, incumbent_method="none")
+    _check(instance, result)
+    assert result.status == "optimal" and result.reward == optimum
+    with pytest.raises(EtopError, match="warm_start"):
+        etop.solve(instance, "exact", warm_start=[[1, 1], [], []])
+
+
+def test_non_integer_rewards_use_the_lp_value_itself() -> None:
+    rng = np.random.default_rng(3)
+    for i in range(20):
+        instance = random_tiny_instance(rng)
+        instance = instance.replace(reward=instance.reward + 0.25 * rng.random(instance.n))
+        optimum, _ = brute_force_optimum(instance)
+        result = etop.solve(instance, "exact", incumbent_method="none", search_seconds=0.0)
+        _check(instance, result)
+        assert result.status == "optimal" and result.reward == pytest.approx(optimum), i
+
+
+def test_too_many_targets_is_an_etop_error() -> None:
+    instance = etop.generate("small", 0, num_targets=129)
+    with pytest.raises(EtopError, match="at most 128"):
+        etop.solve(instance, "exact")
+
+
+def test_same_input_same_plan() -> None:
+    instance = _small("small-08")
+    runs = [etop.solve(instance, "exact", search_seconds=0.0) for _ in range(2)]
+    assert runs[0].routes == runs[1].routes and runs[0].reward == runs[1].reward
+    assert list(itertools.chain(*runs[0].routes))
