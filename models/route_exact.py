@@ -176,9 +176,11 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     clock.phase("incumbent")
     rng = np.random.default_rng(0 if seed is None else seed)
 
+    found_routes: list[tuple[int, tuple[int, ...]]] = []  # (uav, route) seen by the search
+
     def local_search(seconds: float) -> None:
         offer(improve_plan(instance, best_plan, rng, max(0.0, min(seconds, clock.remaining())),
-                           target=reachable_reward))
+                           target=reachable_reward, pool=found_routes))
         clock.phase("local_search")
 
     if search_seconds > 0:
@@ -284,7 +286,14 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
             stats["proof"] = "enumeration"
             return finish(OPTIMAL)
     if time_limit is not None and search_seconds > 0:
-        local_search(clock.remaining())
+        # Routes of many search plans, packed together, often beat every single plan.
+        local_search(0.7 * clock.remaining())
+        for k, route in found_routes:
+            master.add(int(problem.class_of[k]), route)
+        _, _, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
+                                     time_limit=max(0.2, clock.remaining() - 0.5))
+        offer(problem.plan_of(chosen))
+        clock.phase("column_mip")
         if (proof := _proof(best, bound, reachable_reward)) is not None:
             stats["proof"] = proof
             return finish(OPTIMAL)

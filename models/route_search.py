@@ -19,6 +19,8 @@ import numpy as np
 from etop.instance import Instance
 from etop.plan import Plan
 
+ACCEPT = 1.01  # an equal-reward round may lengthen the total time by this factor
+
 
 @numba.njit(cache=True)
 def _route_time(travel, service, route, length, end):
@@ -80,8 +82,14 @@ def _improve_route(travel, service, route, length, end):
 
 @numba.njit(cache=True)
 def _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng):
-    order = np.flatnonzero(owner < 0)[1:] if owner.size > 0 else np.empty(0, np.int64)
-    keys = -reward[order] - 0.5 * rng.random(order.size)
+    order = np.flatnonzero(owner < 0)[1:]
+    mode = rng.random()
+    if mode < 0.5:
+        keys = -reward[order] - 0.5 * rng.random(order.size)
+    elif mode < 0.8:  # far targets first: they have the fewest places to go
+        keys = -travel[0, 0, order] * (1.0 + 0.2 * rng.random(order.size))
+    else:
+        keys = rng.random(order.size)
     order = order[np.argsort(keys)]
     K = routes.shape[0]
     for j in order:
@@ -113,9 +121,10 @@ def _remove(routes, lengths, owner, j):
 
 
 @numba.njit(cache=True)
-def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, rng):
+def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, rng, current):
     """Run ``rounds`` ruin-and-recreate rounds from ``routes``/``lengths`` (K x n, in place:
-    they end holding the best plan found). Returns the best reward."""
+    they end holding the best plan found; ``current`` (K x n+1) receives the last accepted
+    plan, lengths in its last column). Returns the best reward."""
     K, V = routes.shape[0], reward.size
     owner = np.full(V, -1, dtype=np.int64)
     owner[0] = -2
@@ -155,22 +164,26 @@ def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, r
         _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
         new_reward, new_time = reward[owner >= 0].sum(), times.sum()
         if new_reward > cur_reward or (new_reward == cur_reward
-                                       and new_time <= cur_time * 1.01):
+                                       and new_time <= cur_time * ACCEPT):
             cur_routes[:], cur_lengths[:], cur_times[:] = routes, lengths, times
             cur_reward, cur_time = new_reward, new_time
             if cur_reward > best_reward:
                 best_routes[:], best_lengths[:] = routes, lengths
                 best_reward = cur_reward
+    current[:, :-1] = cur_routes
+    current[:, -1] = cur_lengths
     routes[:] = best_routes
     lengths[:] = best_lengths
     return best_reward
 
 
 def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, seconds: float,
-                 *, target: float = np.inf, chunk: int = 200) -> Plan:
+                 *, target: float = np.inf, chunk: int = 200,
+                 pool: list[tuple[int, tuple[int, ...]]] | None = None) -> Plan:
     """Search from ``plan`` for about ``seconds`` (in chunks of ``chunk`` rounds), stopping
-    early once the reward reaches ``target``; returns the best plan found. The result's
-    feasibility is for the evaluator to confirm."""
+    early once the reward reaches ``target``; returns the best plan found. When ``pool`` is
+    given, the routes ``(uav, route)`` of the best and last accepted plan of every chunk are
+    appended to it. The result's feasibility is for the evaluator to confirm."""
     n, K = instance.n, instance.num_uavs
     routes = np.zeros((K, max(1, n)), dtype=np.int64)
     lengths = np.zeros(K, dtype=np.int64)
@@ -183,8 +196,13 @@ def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, secon
         instance.service_with_depot), reward, np.ascontiguousarray(instance.dist))
     limit = instance.tmax + instance.tolerance
     deadline = time.perf_counter() + seconds
+    current = np.zeros((K, routes.shape[1] + 1), dtype=np.int64)
     while True:
-        found = search(*args, routes, lengths, limit, end, chunk, rng)
+        found = search(*args, routes, lengths, limit, end, chunk, rng, current)
+        if pool is not None:
+            for k in range(K):
+                pool.append((k, tuple(int(t) for t in routes[k, : lengths[k]])))
+                pool.append((k, tuple(int(t) for t in current[k, : current[k, -1]])))
         if found >= target - 1e-9 or time.perf_counter() >= deadline:
             break
     return Plan([tuple(int(t) for t in routes[k, : lengths[k]]) for k in range(K)])
