@@ -121,6 +121,81 @@ def _remove(routes, lengths, owner, j):
 
 
 @numba.njit(cache=True)
+def _best_insertion(travel, service, routes, lengths, times, limit, end, j, skip):
+    """Cheapest feasible (cost, uav, position) for vertex j, not in route ``skip``."""
+    best_cost, best_k, best_pos = np.inf, -1, -1
+    for k in range(routes.shape[0]):
+        if k == skip:
+            continue
+        for pos in range(lengths[k] + 1):
+            cost = _insertion_cost(travel[k], service, routes[k], lengths[k], end, j, pos)
+            if times[k] + cost <= limit and cost < best_cost:
+                best_cost, best_k, best_pos = cost, k, pos
+    return best_cost, best_k, best_pos
+
+
+@numba.njit(cache=True)
+def _insert(travel, service, routes, lengths, times, owner, end, j, k, pos):
+    L = lengths[k]
+    routes[k, pos + 1:L + 1] = routes[k, pos:L].copy()
+    routes[k, pos] = j
+    lengths[k] = L + 1
+    times[k] = _route_time(travel[k], service, routes[k], L + 1, end)
+    owner[j] = k
+
+
+@numba.njit(cache=True)
+def _eject(travel, service, reward, routes, lengths, times, owner, limit, end):
+    """Ejection chains of depth one: an unvisited target j takes the place of a visited
+    target i, which moves to another route. Returns the number of targets gained."""
+    gained = 0
+    K = routes.shape[0]
+    for j in np.flatnonzero(owner == -1):
+        done = False
+        for k in range(K):
+            if done:
+                break
+            L = lengths[k]
+            for p in range(L):
+                i = routes[k, p]
+                # route k without i, then j at its cheapest position there
+                saved = routes[k, :L].copy()
+                routes[k, p:L - 1] = saved[p + 1:L]
+                lengths[k] = L - 1
+                base = _route_time(travel[k], service, routes[k], L - 1, end)
+                best_cost, best_pos = np.inf, -1
+                for pos in range(L):
+                    cost = _insertion_cost(travel[k], service, routes[k], L - 1, end, j, pos)
+                    if base + cost <= limit and cost < best_cost:
+                        best_cost, best_pos = cost, pos
+                moved = False
+                if best_pos >= 0:
+                    old_time = times[k]
+                    times[k] = base + best_cost
+                    routes[k, best_pos + 1:L] = routes[k, best_pos:L - 1].copy()
+                    routes[k, best_pos] = j
+                    lengths[k] = L
+                    cost_i, k2, pos2 = _best_insertion(travel, service, routes, lengths, times,
+                                                       limit, end, i, k)
+                    if k2 >= 0:
+                        times[k] = _route_time(travel[k], service, routes[k], L, end)
+                        owner[j] = k
+                        _insert(travel, service, routes, lengths, times, owner, end, i, k2,
+                                pos2)
+                        moved = True
+                    else:
+                        times[k] = old_time
+                if not moved:
+                    routes[k, :L] = saved
+                    lengths[k] = L
+                    continue
+                gained += 1
+                done = True
+                break
+    return gained
+
+
+@numba.njit(cache=True)
 def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, rng, current):
     """Run ``rounds`` ruin-and-recreate rounds from ``routes``/``lengths`` (K x n, in place:
     they end holding the best plan found; ``current`` (K x n+1) receives the last accepted
@@ -162,6 +237,7 @@ def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, r
         for k in range(K):
             times[k] = _improve_route(travel[k], service, routes[k], lengths[k], end)
         _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
+        _eject(travel, service, reward, routes, lengths, times, owner, limit, end)
         new_reward, new_time = reward[owner >= 0].sum(), times.sum()
         if new_reward > cur_reward or (new_reward == cur_reward
                                        and new_time <= cur_time * ACCEPT):
