@@ -17,7 +17,10 @@ bound ``sum_i pi_i + sum_c m_c max(0, max_p (r_p - pi(p)))`` after every exact p
 
 The incumbent comes from ``warm_start`` (a plan), a registered heuristic named by
 ``incumbent_method`` (asked through the registry, never imported), an internal route local
-search, and the set-packing MIP over the generated columns.
+search, and the set-packing MIP over the generated columns. The search runs for a wall-clock
+budget (``search_seconds``), so on instances it does not settle the returned plan (never the
+proven optimum value) can vary between runs; with ``search_seconds=0`` the solver is fully
+deterministic.
 """
 
 from __future__ import annotations

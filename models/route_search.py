@@ -1,12 +1,13 @@
 """Ruin-and-recreate local search over plans: the exact solver's incumbent finder.
 
-Each round removes a cluster of nearby visited targets (a random target and its nearest
-visited neighbours) or a random handful, re-inserts the unvisited targets by cheapest feasible
-insertion over all UAVs (largest reward first, random ties), then shortens every route with
-2-opt and relocation moves. A round is kept when it does not lose reward and does not lengthen
-the total route time by more than a small tolerance; a reward gain is always kept. Times follow
-the evaluator (no return leg; with an end point the last leg counts). Randomness comes only
-from the numpy Generator passed in.
+Each round removes a cluster of nearby visited targets (a random target and its nearest visited
+neighbours) or a random handful, re-inserts the unvisited targets by cheapest feasible insertion
+over all UAVs (in a random one of three orders: largest reward first, farthest from the depot
+first, random), shortens every route with 2-opt and relocation moves, and lets each still
+unvisited target take a visited one's place when that one fits in another route. A round is kept
+when it does not lose reward and does not lengthen the total route time by more than a small
+tolerance; a reward gain is always kept. Times follow the evaluator (no return leg; with an end
+point the last leg counts). Randomness comes only from the numpy Generator passed in.
 """
 
 from __future__ import annotations
@@ -145,7 +146,7 @@ def _insert(travel, service, routes, lengths, times, owner, end, j, k, pos):
 
 
 @numba.njit(cache=True)
-def _eject(travel, service, reward, routes, lengths, times, owner, limit, end):
+def _eject(travel, service, routes, lengths, times, owner, limit, end):
     """Ejection chains of depth one: an unvisited target j takes the place of a visited
     target i, which moves to another route. Returns the number of targets gained."""
     gained = 0
@@ -237,7 +238,7 @@ def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, r
         for k in range(K):
             times[k] = _improve_route(travel[k], service, routes[k], lengths[k], end)
         _recreate(travel, service, reward, routes, lengths, times, owner, limit, end, rng)
-        _eject(travel, service, reward, routes, lengths, times, owner, limit, end)
+        _eject(travel, service, routes, lengths, times, owner, limit, end)
         new_reward, new_time = reward[owner >= 0].sum(), times.sum()
         if new_reward > cur_reward or (new_reward == cur_reward
                                        and new_time <= cur_time * ACCEPT):
