@@ -16,7 +16,7 @@ with T_max multiplied by 0.6 and 0.5. With the paper's T_max a good plan collect
 on most medium and all large instances, so their gaps say little. The factors were chosen by
 ``benchmarks/measure_tight.py`` (exact solver, 5 s per instance): at these factors the exact
 solver's upper bound is below the total reward on 10/10 instances of each suite, i.e. every
-plan must leave reward uncollected (the best known plans leave at least 2.0 % of the total on
+plan must leave reward uncollected (the best known plans leave at least 1.7 % of the total on
 medium-tight and 8.5 % on large-tight), while every target stays reachable alone by some UAV
 except on medium-tight-00. At 0.7 (medium) and 0.6 (large) the bound still equalled the total
 on 3/10 and 6/10 instances.
