@@ -94,7 +94,9 @@ class Result:
 
 
 def _json_default(value: Any) -> Any:
-    """numpy scalars and arrays in params or stats."""
+    """numpy scalars and arrays, and plans (a ``warm_start``), in params or stats."""
     if hasattr(value, "tolist"):
         return value.tolist()
+    if isinstance(value, Plan):
+        return value.as_lists()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
