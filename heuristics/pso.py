@@ -35,9 +35,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from etop.heuristics import decode
 from numba import njit
 
+from etop.heuristics import decode
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver

@@ -14,15 +14,15 @@ from collections.abc import Sequence
 import highspy
 import numpy as np
 
+from etop.models.highs import quiet_highs
+
 INF = highspy.kHighsInf
 LARGE_POOL = 20_000
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
 
 
 def _new_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy.Highs:
-    model = highspy.Highs()
-    model.setOptionValue("output_flag", False)
-    model.setOptionValue("threads", threads)
+    model = quiet_highs(threads)
     model.changeObjectiveSense(highspy.ObjSense.kMaximize)
     rows = n + len(copies)
     upper = np.concatenate([np.ones(n), np.asarray(copies, dtype=np.float64)])

@@ -59,7 +59,8 @@ def straightforward_route_time(instance, k, route):
         time += instance.service[target - 1]
         here = there
     if route and instance.end is not None:
-        time += math.hypot(instance.end[0] - here[0], instance.end[1] - here[1]) / instance.speeds[k]
+        leg = math.hypot(instance.end[0] - here[0], instance.end[1] - here[1])
+        time += leg / instance.speeds[k]
     return time
 
 

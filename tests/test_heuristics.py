@@ -3,12 +3,12 @@ parameter validation, the shared decoder against a per-route recomputation, hist
 
 import numpy as np
 import pytest
-from etop.heuristics import decode
-from etop.heuristics.aco import heuristic_matrix
 from oracle import brute_force_optimum, random_tiny_instance
 
 import etop
 from etop import EtopError, evaluate
+from etop.heuristics import decode
+from etop.heuristics.aco import heuristic_matrix
 
 #: Tiny budgets: the tests check behaviour, not quality.
 BUDGETS = {
