@@ -49,14 +49,16 @@ class Benchmark:
     params: dict[str, dict[str, Any]]
 
 
-#: Time limits chosen from benchmarks/measure_costs.py on this 2-core machine so the whole
-#: run fits in about 40 minutes (see results/README.md for the measurements).
+#: Time limits from benchmarks/measure_costs.py (results/measurements/measure_costs.txt): ga,
+#: aco and pso stop by their own rules within 4 s on every suite, so their 10 s limit is only a
+#: safety cap; ortools never stops on its own and gains little after 2 s; the whole run fits in
+#: about 40 minutes on this 2-core machine.
 BENCHMARK = Benchmark(
     suites=(BenchmarkSuite("small", 10), BenchmarkSuite("medium", 10),
             BenchmarkSuite("large", 10), BenchmarkSuite("medium-tight", 10),
             BenchmarkSuite("large-tight", 10)),
     methods=("exact", "ga", "aco", "pso", "ortools"),
-    time_limits={"exact": 20.0, "ga": 5.0, "aco": 5.0, "pso": 2.0, "ortools": 1.0},
+    time_limits={"exact": 30.0, "ga": 10.0, "aco": 10.0, "pso": 10.0, "ortools": 2.0},
     params={},
 )
 
