@@ -148,3 +148,13 @@ def test_help_on_every_command():
                     "solvers"]:
         result = run(command, "--help")
         assert result.returncode == 0 and "usage: etop" in result.stdout, command
+
+
+def test_solve_json_is_clean_json_for_every_solver_family():
+    """No solver library may print a banner into --json output (HiGHS does by default)."""
+    for method in ("exact", "mip", "ortools"):
+        result = run("solve", "small-03", "--method", method, "--time-limit", "5", "--json")
+        assert result.returncode == 0, result.stderr
+        record = json.loads(result.stdout)
+        assert record["method"] == method
+        assert etop.evaluate(etop.suite_instance("small-03"), record["routes"]).feasible
