@@ -49,11 +49,11 @@ from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
-from etop.models.separation import fractional_violations, subtours
 from pyomo.contrib.solver.common.factory import SolverFactory
 from pyomo.contrib.solver.common.results import TerminationCondition
 
 from etop import EtopError, Instance, evaluate, get_solver, route_time
+from etop.models.separation import fractional_violations, subtours
 from etop.plan import Plan, PlanLike, as_plan
 from etop.result import FEASIBLE, NO_SOLUTION, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver

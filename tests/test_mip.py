@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from etop.models.flow_mip import build_flow_model, solve_mip
-from etop.models.separation import fractional_violations, subtours
 from oracle import brute_force_optimum, random_tiny_instance
 
 import etop
 from etop import EtopError, evaluate
+from etop.models.flow_mip import build_flow_model, solve_mip
+from etop.models.separation import fractional_violations, subtours
 from etop.result import NO_SOLUTION, OPTIMAL, TIME_LIMIT
 
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from etop.heuristics.ortools_routing import REWARD_TICKS, arc_costs, time_ticks
 from oracle import brute_force_optimum, random_tiny_instance
 
 import etop
 from etop import EtopError, evaluate
+from etop.heuristics.ortools_routing import REWARD_TICKS, arc_costs, time_ticks
 from etop.result import FEASIBLE
 
 
