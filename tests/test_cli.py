@@ -153,7 +153,7 @@ def test_help_on_every_command():
 def test_solve_json_is_clean_json_for_every_solver_family():
     """No solver library may print a banner into --json output (HiGHS does by default)."""
     for method in ("exact", "mip", "ortools"):
-        result = run("solve", "small-03", "--method", method, "--time-limit", "5", "--json")
+        result = run("solve", "small-03", "--method", method, "--time-limit", "2", "--json")
         assert result.returncode == 0, result.stderr
         record = json.loads(result.stdout)
         assert record["method"] == method
