@@ -13,10 +13,12 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -194,7 +196,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"
     (out / "benchmark.md").write_text(
         "# Benchmark run\n\n"
-        f"Command: `etop {argv}`; jobs {args.jobs or os.cpu_count()}; "
+        f"Command: `etop {argv}`; {_source_version()}; jobs {args.jobs or os.cpu_count()}; "
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}.\n\n"
         f"Started {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(started))}; wall time "
@@ -207,6 +209,16 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     sys.stdout.write(markdown_table(headline_rows(report)))
     print(f"benchmark done in {wall / 60:.1f} min; report in {out}", file=sys.stderr)
     return 0
+
+
+def _source_version() -> str:
+    """The git commit of the etop checkout this runs from, or the package version."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=Path(__file__).parent, timeout=10, check=True)
+        return f"git commit {commit.stdout.strip()}"
+    except (OSError, subprocess.SubprocessError):
+        return f"etop {metadata.version('etop')}"
 
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
