@@ -11,7 +11,7 @@ with one ``write`` call and flushed to disk (``fsync``) before the next run is c
 so a batch killed at any moment loses at most the runs in flight. A torn last line (power loss)
 is ignored when reading and cut off before the file is appended to again. Running the same batch
 again skips every run already recorded; a run is identified by its :func:`run_key` (instance
-name, method, seed, parameters after defaults are filled in), not by its time limit.
+name, method, seed, parameters after defaults are filled in, time limit).
 """
 
 from __future__ import annotations
@@ -41,17 +41,21 @@ except ImportError:  # pragma: no cover - Windows
 
 RESULTS_FILE = "results.jsonl"
 
-RunKey = tuple[str, str, "int | None", str]
+RunKey = tuple[str, str, "int | None", str, "float | None"]
 
 
-def run_key(instance: str, method: str, seed: int | None, params: Mapping[str, Any]) -> RunKey:
-    """The identity of a run: what resume compares (params as canonical JSON)."""
+def run_key(instance: str, method: str, seed: int | None, params: Mapping[str, Any],
+            time_limit: float | None = None) -> RunKey:
+    """The identity of a run: what resume compares (params as canonical JSON; the time limit
+    in seconds, since the same run with another limit is another experiment)."""
     return (instance, method, seed, json.dumps(dict(params), sort_keys=True,
-                                               default=_json_default))
+                                               default=_json_default),
+            None if time_limit is None else float(time_limit))
 
 
 def result_key(result: Result) -> RunKey:
-    return run_key(result.instance, result.method, result.seed, result.params)
+    return run_key(result.instance, result.method, result.seed, result.params,
+                   result.time_limit)
 
 
 @dataclass(frozen=True)
@@ -73,7 +77,8 @@ class Task:
 
     @property
     def key(self) -> RunKey:
-        return run_key(self.instance["name"], self.method, self.seed, self.params)
+        return run_key(self.instance["name"], self.method, self.seed, self.params,
+                       self.time_limit)
 
 
 def run_task(task: Task) -> Result:
@@ -89,7 +94,8 @@ def run_task(task: Task) -> Result:
         return Result(instance=task.instance["name"], method=task.method,
                       routes=[[] for _ in task.instance["speeds"]], reward=0.0, status=ERROR,
                       seconds=time.perf_counter() - start, params=dict(task.params),
-                      seed=task.seed, message=f"{type(exc).__name__}: {exc}")
+                      seed=task.seed, message=f"{type(exc).__name__}: {exc}",
+                      time_limit=task.time_limit)
 
 
 # ---- the results file ----------------------------------------------------------------------

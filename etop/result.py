@@ -31,7 +31,8 @@ class Result:
     ``bound`` is a valid upper bound on the optimum or None. ``seconds`` is the method's own
     wall time. ``history`` holds ``[seconds, best_reward]`` pairs, one per iteration.
     ``stats`` holds method-specific figures (gap, columns, cuts, ...) and is written under
-    the key ``stats`` of the JSON form.
+    the key ``stats`` of the JSON form. ``time_limit`` is the limit the run was given
+    (seconds, None for none), so that a batch resumed with another limit reruns it.
     """
 
     instance: str
@@ -46,6 +47,7 @@ class Result:
     history: list[list[float]] = field(default_factory=list)
     message: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
+    time_limit: float | None = None
 
     @classmethod
     def from_plan(cls, instance: Instance, method: str, plan: PlanLike | None, status: str,
@@ -89,7 +91,7 @@ class Result:
         missing = [key for key in JSON_KEYS if key not in data]
         if missing:
             raise EtopError(f"result record lacks {', '.join(missing)}")
-        known = {key: data[key] for key in (*JSON_KEYS, "stats") if key in data}
+        known = {key: data[key] for key in (*JSON_KEYS, "stats", "time_limit") if key in data}
         return cls(**known)
 
 

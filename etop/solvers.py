@@ -123,6 +123,7 @@ class Solver:
             checked.status = ERROR
         checked.params = values
         checked.seed = seed
+        checked.time_limit = time_limit
         checked.seconds = result.seconds or elapsed
         return checked
 

@@ -118,11 +118,16 @@ def test_resume_skips_recorded_runs_and_deterministic_methods_run_once(tmp_path)
             ("counted", None), ("slow", 5), ("slow", 9)]
         again = etop.run_batch(instances, ["counted", "slow"], seeds=[5, 9], executor=pool,
                                out=tmp_path / "r.jsonl", progress=False,
-                               params={"slow": {"delay": 0.0}})
-    assert sorted(calls) == [("tiny-0", None, 7.0), ("tiny-1", None, 7.0),
-                             ("tiny-2", None, None)]  # only the new instance ran
-    assert [r.to_dict() for r in again[:6]] == [r.to_dict() for r in first]
-    assert len(_lines(tmp_path / "r.jsonl")) == 9
+                               time_limit={"counted": 7.0}, params={"slow": {"delay": 0.0}})
+        assert sorted(calls) == [("tiny-0", None, 7.0), ("tiny-1", None, 7.0),
+                                 ("tiny-2", None, 7.0)]  # only the new instance ran
+        assert [r.to_dict() for r in again[:6]] == [r.to_dict() for r in first]
+        assert len(_lines(tmp_path / "r.jsonl")) == 9
+        # Another time limit is another experiment: it runs, beside the recorded one.
+        longer = etop.run_batch(instances[:1], ["counted"], executor=pool,
+                                out=tmp_path / "r.jsonl", progress=False, time_limit=8.0)
+    assert calls[-1] == ("tiny-0", None, 8.0) and longer[0].time_limit == 8.0
+    assert len(_lines(tmp_path / "r.jsonl")) == 10
 
 
 def test_bad_batches_raise_before_running(tmp_path):
