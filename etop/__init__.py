@@ -4,6 +4,8 @@ Data flows one way: :class:`Instance` -> a solver (:func:`solve`) -> :class:`Pla
 :func:`evaluate` -> :class:`Result` -> report.
 """
 
+from pathlib import Path as _Path
+
 from etop.batch import run_batch
 from etop.errors import EtopError, InfeasiblePlanError
 from etop.evaluate import Evaluation, Violation, evaluate, evaluate_strict, route_time
@@ -49,3 +51,10 @@ __all__ = [
     "suite",
     "suite_instance",
 ]
+
+# Python started in a source checkout puts the checkout's etop/ ahead of the installed
+# package, whose etop.models and etop.heuristics live in models/ and heuristics/ beside etop/
+# (pyproject's package-dir). Let the checkout resolve them the same way.
+_checkout = _Path(__file__).resolve().parent.parent
+if (_checkout / "pyproject.toml").is_file() and (_checkout / "models" / "__init__.py").is_file():
+    __path__.append(str(_checkout))

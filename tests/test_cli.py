@@ -158,3 +158,14 @@ def test_solve_json_is_clean_json_for_every_solver_family():
         record = json.loads(result.stdout)
         assert record["method"] == method
         assert etop.evaluate(etop.suite_instance("small-03"), record["routes"]).feasible
+
+
+def test_the_checkout_resolves_models_and_heuristics_like_the_installed_package():
+    """Python started in the repository root imports the checkout's etop/ first."""
+    root = Path(__file__).resolve().parents[1]
+    result = subprocess.run(
+        [sys.executable, "-c", "import etop.models.route_exact, etop.heuristics.greedy, etop; "
+         "print(etop.solve(etop.generate('small', 1), 'greedy').status)"],
+        capture_output=True, text=True, cwd=root, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "feasible"
