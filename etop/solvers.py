@@ -86,6 +86,9 @@ class Solver:
     """A named method: ``solver(instance, seed=..., time_limit=..., **params) -> Result``.
 
     ``deterministic`` solvers ignore the seed (a batch runs them once per instance).
+    ``warm_up``, if given, is called once per process before the first run, outside the run's
+    clock and time limit: it lets a solver compile its JIT code (numba) on a tiny instance, so
+    that compilation, a start-up cost like importing, never eats a run's time budget.
     """
 
     name: str
@@ -93,6 +96,7 @@ class Solver:
     params: Mapping[str, Param] = field(default_factory=dict)
     deterministic: bool = False
     description: str = ""
+    warm_up: Callable[[], object] | None = None
 
     def validate(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """Defaults filled in, every value parsed and checked; unknown names raise."""
@@ -109,6 +113,9 @@ class Solver:
         if time_limit is not None and not time_limit > 0:
             raise EtopError(f"time limit must be > 0 seconds, got {time_limit}")
         values = self.validate(params)
+        if self.warm_up is not None and self.warm_up not in _warmed_up:
+            self.warm_up()
+            _warmed_up.add(self.warm_up)
         start = time.perf_counter()
         result = self.function(instance, seed=seed, time_limit=time_limit, **values)
         elapsed = time.perf_counter() - start
@@ -129,6 +136,7 @@ class Solver:
 
 
 _registered: dict[str, Solver] = {}
+_warmed_up: set[Callable[[], object]] = set()
 
 
 def register(name: str, solver: Any, *, params: Mapping[str, Param] | None = None,
@@ -177,7 +185,8 @@ def as_solver(name: str, obj: Any, *, params: Mapping[str, Param] | None = None,
               deterministic: bool = False, description: str = "") -> Solver:
     if isinstance(obj, Solver):
         return obj if obj.name == name else Solver(name, obj.function, obj.params,
-                                                   obj.deterministic, obj.description)
+                                                   obj.deterministic, obj.description,
+                                                   obj.warm_up)
     if inspect.isclass(obj) and callable(getattr(obj, "run", None)):
         return original_style(name, obj)
     if callable(obj):

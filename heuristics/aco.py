@@ -34,6 +34,7 @@ import time
 import numpy as np
 from numba import njit
 
+from etop.generator import generate
 from etop.heuristics import decode
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
@@ -168,8 +169,13 @@ def solve_aco(instance: Instance, *, seed: int | None = None, time_limit: float 
                             stats={"iterations": len(history), "ants_per_iteration": groups * K})
 
 
+def _warm_up() -> None:
+    """Compile the construction and deposit kernels on a tiny instance."""
+    solve_aco(generate("small", 0, num_uavs=2, num_targets=6), seed=0, groups=2, iterations=1)
+
+
 SOLVER = Solver(
-    "aco", solve_aco,
+    "aco", solve_aco, warm_up=_warm_up,
     params={
         "groups": Param(int, 200, low=1, help="groups of K ants per iteration (m)"),
         "iterations": Param(int, 150, low=1, help="number of iterations"),

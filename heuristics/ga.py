@@ -28,6 +28,7 @@ import time
 import numpy as np
 from numba import njit
 
+from etop.generator import generate
 from etop.heuristics import decode
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
@@ -153,8 +154,13 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
                             stats={"generations": generations})
 
 
+def _warm_up() -> None:
+    """Compile the breeding and decoding kernels on a tiny instance."""
+    solve_ga(generate("small", 0, num_uavs=2, num_targets=6), seed=0, max_generations=2)
+
+
 SOLVER = Solver(
-    "ga", solve_ga,
+    "ga", solve_ga, warm_up=_warm_up,
     params={
         "pop_size": Param(int, 50, low=2, help="population size"),
         "crossover_rate": Param(float, 0.6, low=0.0, high=1.0,

@@ -37,6 +37,7 @@ import time
 import numpy as np
 from numba import njit
 
+from etop.generator import generate
 from etop.heuristics import decode
 from etop.instance import Instance
 from etop.result import FEASIBLE, TIME_LIMIT, Result
@@ -157,8 +158,13 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
                             stats={"particles": swarm, "iterations": len(history)})
 
 
+def _warm_up() -> None:
+    """Compile the move, encode and decoding kernels on a tiny instance."""
+    solve_pso(generate("small", 0, num_uavs=2, num_targets=6), seed=0, iterations=2)
+
+
 SOLVER = Solver(
-    "pso", solve_pso,
+    "pso", solve_pso, warm_up=_warm_up,
     params={
         "particles": Param(int, None, low=1, help="swarm size (none: the paper's 2(n+K-1))"),
         "iterations": Param(int, None, low=1,

@@ -33,6 +33,7 @@ import numpy as np
 
 from etop.errors import EtopError
 from etop.evaluate import evaluate
+from etop.generator import generate
 from etop.instance import Instance
 from etop.plan import Plan, as_plan
 from etop.result import OPTIMAL, TIME_LIMIT, Result
@@ -311,8 +312,15 @@ def _proof(best: float, bound: float, reachable_reward: float) -> str | None:
     return None
 
 
+def _warm_up() -> None:
+    """Compile every kernel (pricing, enumeration, search) on a tiny instance whose proof
+    goes through column generation and enumeration."""
+    solve_exact(generate("small", 3, num_uavs=2, num_targets=10, map_size=2000),
+                search_seconds=0.01)
+
+
 SOLVER = Solver(
-    "exact", solve_exact, deterministic=True,
+    "exact", solve_exact, deterministic=True, warm_up=_warm_up,
     description="route-based column generation + reduced-cost enumeration (HiGHS)",
     params={
         "warm_start": Param(object, None, help="a plan (list of routes) as first incumbent"),

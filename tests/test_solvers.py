@@ -134,3 +134,19 @@ def test_oracle_agrees_with_permutation_brute_force():
         assert value == pytest.approx(best)
         assert etop.evaluate(instance, plan).feasible
         assert etop.evaluate(instance, plan).reward == pytest.approx(value)
+
+
+def test_warm_up_runs_once_per_process_before_the_first_run():
+    events = []
+
+    def run(instance, *, seed=None, time_limit=None):
+        events.append("run")
+        return Result.from_plan(instance, "warm", None, FEASIBLE)
+
+    solver = Solver("warm", run, warm_up=lambda: events.append("warm-up"))
+    instance = etop.generate("small", 0, num_targets=3)
+    solver(instance)
+    solver(instance)
+    assert events == ["warm-up", "run", "run"]
+    for name in ("exact", "ga", "aco", "pso"):
+        assert etop.get_solver(name).warm_up is not None, name
