@@ -108,8 +108,9 @@ def results_path(out: str | os.PathLike) -> Path:
 def _parse_lines(path: Path) -> tuple[list[Result], int]:
     """The records of one file and the byte length of its intact part.
 
-    Unparsable lines are tolerated only at the end of the file (a torn write); anywhere else
-    they raise EtopError naming the line, since dropping them would silently lose results.
+    Only a last line that lacks its line end and starts like a record (``{``) is tolerated,
+    as a torn write; any other line that is not a result raises EtopError naming it, since
+    dropping it would silently lose data.
     """
     try:
         data = path.read_bytes()
@@ -119,26 +120,18 @@ def _parse_lines(path: Path) -> tuple[list[Result], int]:
         raise EtopError(f"{path}: cannot read ({exc.strerror or exc})") from None
     results: list[Result] = []
     good_end = 0
-    bad_line = None
-    offset = 0
     for number, line in enumerate(data.splitlines(keepends=True), start=1):
-        offset += len(line)
-        if not line.strip():
-            if bad_line is None:
-                good_end = offset
-            continue
-        try:
-            if not line.endswith(b"\n"):
-                raise ValueError("no line end")
-            record = json.loads(line)
-            result = Result.from_dict(record)
-        except (ValueError, TypeError, EtopError):
-            bad_line = bad_line or number
-            continue
-        if bad_line is not None:
-            raise EtopError(f"{path}: line {bad_line} is not a result record")
-        results.append(result)
-        good_end = offset
+        torn = not line.endswith(b"\n")
+        if line.strip():
+            try:
+                if torn:
+                    raise ValueError("no line end")
+                results.append(Result.from_dict(json.loads(line)))
+            except (ValueError, TypeError, AttributeError, EtopError):
+                if torn and line.lstrip().startswith(b"{"):
+                    break
+                raise EtopError(f"{path}: line {number} is not a result record") from None
+        good_end += len(line)
     return results, good_end
 
 
@@ -156,7 +149,13 @@ def read_results(path: str | os.PathLike) -> list[Result]:
         files = [path]
     else:
         raise EtopError(f"{path}: no such results file or folder")
-    return [result for file in files for result in _parse_lines(file)[0]]
+    results = []
+    for file in files:
+        records = _parse_lines(file)[0]
+        if not records:
+            raise EtopError(f"{file}: holds no result record")
+        results.extend(records)
+    return results
 
 
 class ResultsFile:

@@ -214,3 +214,16 @@ def test_cli_benchmark_smoke_run(tmp_path, capsys):
 
 
 assert batch_solvers.slow  # registered at import, used by name above
+
+
+@pytest.mark.parametrize("junk", [b"hello\nworld\n", b'{"a": 1}\n', b"\x00\xff\xfe\x01",
+                                  b"RESULT_LINE garbage line\n"])
+def test_a_results_file_with_foreign_lines_is_refused_and_left_alone(tmp_path, junk):
+    path = tmp_path / "results.jsonl"
+    if junk.startswith(b"RESULT_LINE"):
+        good = etop.solve(tiny_instances(1)[0], "greedy").to_json().encode() + b"\n"
+        junk = good + junk.removeprefix(b"RESULT_LINE ")
+    path.write_bytes(junk)
+    with pytest.raises(etop.EtopError, match="is not a result record"):
+        etop.run_batch(tiny_instances(1), ["greedy"], out=tmp_path, progress=False)
+    assert path.read_bytes() == junk
