@@ -32,7 +32,7 @@ from etop.errors import EtopError
 from etop.instance import Instance
 from etop.io import instance_from_dict, instance_to_dict
 from etop.result import ERROR, Result, _json_default
-from etop.solvers import get_solver
+from etop.solvers import check_seed, get_solver
 
 try:  # advisory lock against two batches appending to one file; POSIX only
     import fcntl
@@ -40,6 +40,8 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 RESULTS_FILE = "results.jsonl"
+#: Most seeds one batch takes as a count (tasks are planned up front).
+MAX_SEEDS = 100_000
 
 RunKey = tuple[str, str, "int | None", str, "float | None"]
 
@@ -230,9 +232,12 @@ def plan_tasks(instances: Iterable[Instance], methods: Sequence[str],
     if duplicates:
         raise EtopError(f"two instances are named {duplicates[0]!r}; a batch needs unique names")
     if isinstance(seeds, int):
-        if seeds < 1:
-            raise EtopError(f"seeds is {seeds}, expected a count >= 1 or a list of seeds")
+        if not 1 <= seeds <= MAX_SEEDS:
+            raise EtopError(f"seeds is {seeds}, expected a count from 1 to {MAX_SEEDS} or a "
+                            "list of seeds")
         seeds = list(range(seeds))
+    for seed in seeds:
+        check_seed(seed)
     seeds = [int(seed) for seed in seeds]
     limits = _per_method(time_limit, methods, "a time limit")
     for method, limit in limits.items():

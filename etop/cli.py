@@ -15,13 +15,22 @@ from pathlib import Path
 
 from etop import cli_batch
 from etop.errors import EtopError
-from etop.evaluate import evaluate
+from etop.evaluate import Evaluation, evaluate
 from etop.generator import SUITES, generate, suite, suite_instance
 from etop.instance import Instance
-from etop.io import instance_to_dict, load_instance, load_plan, save_instance, save_plan
+from etop.io import (
+    check_output_file,
+    instance_to_dict,
+    load_instance,
+    load_plan,
+    save_instance,
+    save_plan,
+)
+from etop.plan import Plan
 from etop.result import Result
 from etop.solvers import get_solver, solvers
 
+IMAGE_SUFFIXES = (".png", ".pdf", ".svg")
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 
@@ -52,14 +61,6 @@ def parse_params(pairs: Sequence[str]) -> dict[str, str]:
             raise EtopError(f"--param expects key=value, got {pair!r}")
         params[key.strip()] = value.strip()
     return params
-
-
-def _write_or_print(text: str, output: str | None) -> None:
-    if output:
-        Path(output).parent.mkdir(parents=True, exist_ok=True)
-        Path(output).write_text(text, encoding="utf-8")
-    else:
-        sys.stdout.write(text)
 
 
 # ---- commands ------------------------------------------------------------------------------
@@ -98,13 +99,21 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_evaluate(args: argparse.Namespace) -> int:
-    instance = instance_argument(args.instance)
-    plan = load_plan(args.plan)
+def plan_argument(path: str, instance: Instance) -> tuple[Plan, Evaluation]:
+    """A plan file and its evaluation; EtopError when the plan does not fit the instance
+    (unknown or repeated target, wrong number of routes): that is bad input, not an
+    infeasible plan."""
+    plan = load_plan(path)
     evaluation = evaluate(instance, plan)
     if not evaluation.structurally_valid:
         first = next(v for v in evaluation.violations if v.kind != "over_time")
-        raise EtopError(f"{args.plan}: {first.message}")
+        raise EtopError(f"{path}: {first.message}")
+    return plan, evaluation
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    instance = instance_argument(args.instance)
+    plan, evaluation = plan_argument(args.plan, instance)
     if args.json:
         data = evaluation.to_dict()
         print(json.dumps({key: data[key] for key in
@@ -134,6 +143,8 @@ def _print_result(result: Result) -> None:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     instance = instance_argument(args.instance)
+    if args.output:
+        check_output_file(args.output)  # before the run, so that no result is lost
     params: dict[str, object] = dict(parse_params(args.param))
     if args.warm_start:
         params["warm_start"] = load_plan(args.warm_start).as_lists()
@@ -150,11 +161,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_bound(args: argparse.Namespace) -> int:
     instance = instance_argument(args.instance)
-    print(f"{instance.name}: reachable-reward bound {instance.reachable_reward:g}")
     result = get_solver(args.method)(instance, time_limit=args.time_limit)
     source = result.stats.get("bound_source", "unknown")
     if result.bound is None:
         raise EtopError(f"method {args.method!r} computed no bound")
+    print(f"{instance.name}: reachable-reward bound {instance.reachable_reward:g}")
     print(f"{instance.name}: bound {result.bound:g} ({source}); best plan {result.reward:g}; "
           f"{result.status}, {result.seconds:.2f} s")
     return 0
@@ -163,12 +174,16 @@ def cmd_bound(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from etop.plotting import plot_plan  # matplotlib loads only for this command
 
+    output = check_output_file(args.output)
+    if output.suffix.lower() not in IMAGE_SUFFIXES:
+        raise EtopError(f"{output}: the plot is written as an image; name it "
+                        f"{' or '.join(IMAGE_SUFFIXES)}")
     instance = instance_argument(args.instance)
-    plan = load_plan(args.plan) if args.plan else None
+    plan = plan_argument(args.plan, instance)[0] if args.plan else None
     ax = plot_plan(instance, plan)
-    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
-    ax.figure.savefig(args.output, dpi=120, bbox_inches="tight")
-    print(f"wrote {args.output}")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    ax.figure.savefig(output, dpi=120, bbox_inches="tight")
+    print(f"wrote {output}", file=sys.stderr)
     return 0
 
 
@@ -260,6 +275,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             traceback.print_exc()
         print(f"etop: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a path the user gave cannot be read or written
+        if debug:
+            traceback.print_exc()
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"etop: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("etop: interrupted", file=sys.stderr)

@@ -169,6 +169,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
+    if args.limit_instances is not None and args.limit_instances < 1:
+        raise EtopError(f"--limit-instances is {args.limit_instances}, expected >= 1")
     spec = BENCHMARK
     methods = _names(args.methods) if args.methods else list(spec.methods)
     limits = {method: spec.time_limits.get(method) for method in methods}

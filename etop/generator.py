@@ -30,6 +30,7 @@ import numpy as np
 
 from etop.errors import EtopError
 from etop.instance import Instance
+from etop.solvers import check_seed
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,7 @@ def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None
     ``tmax`` defaults to ``map_size / 15``. Raises :class:`EtopError` for an unknown scale or
     invalid sizes.
     """
+    check_seed(seed)
     if scale not in SCALES:
         raise EtopError(f"unknown scale {scale!r}; choose one of {', '.join(SCALES)}")
     base = SCALES[scale]

@@ -105,14 +105,36 @@ def _read_json(path: str | os.PathLike) -> Any:
                         f"{exc.colno})") from None
 
 
-def _write_text(path: str | os.PathLike, text: str) -> None:
-    """Write atomically: a reader never sees a half-written file."""
+def check_output_file(path: str | os.PathLike) -> Path:
+    """``path`` as a Path if a regular file may be written there; else EtopError.
+
+    Refuses a directory or a special file (a device, a pipe) where the file would go, and a
+    parent that exists but is not a directory.
+    """
     path = Path(path)
-    if path.parent != Path():
-        path.parent.mkdir(parents=True, exist_ok=True)
+    if path.exists() and not path.is_file():
+        kind = "a directory" if path.is_dir() else "not a regular file"
+        raise EtopError(f"{path}: is {kind}; give a file name to write")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise EtopError(f"{path}: {parent} is not a directory")
+            break
+    return path
+
+
+def _write_text(path: str | os.PathLike, text: str) -> None:
+    """Write atomically: a reader never sees a half-written file. Raises EtopError naming the
+    path when it cannot be written."""
+    path = check_output_file(path)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise EtopError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
 def save_instance(instance: Instance, path: str | os.PathLike) -> None:

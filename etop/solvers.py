@@ -15,6 +15,7 @@ Calling a solver validates the parameters, runs it, and has the evaluator re-sco
 from __future__ import annotations
 
 import inspect
+import math
 import random
 import time
 from collections.abc import Callable, Mapping
@@ -78,6 +79,13 @@ def _from_text(name: str, text: str, kind: type) -> Any:
         raise EtopError(f"parameter {name}: {text!r} is not a valid {kind.__name__}") from None
 
 
+def check_seed(seed: object) -> None:
+    """EtopError unless ``seed`` is None or an integer >= 0 (what numpy's default_rng takes)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
+                             or seed < 0):
+        raise EtopError(f"seed must be an integer >= 0, got {seed!r}")
+
+
 SolverFunction = Callable[..., Result]
 
 
@@ -110,8 +118,10 @@ class Solver:
 
     def __call__(self, instance: Instance, *, seed: int | None = None,
                  time_limit: float | None = None, **params: Any) -> Result:
-        if time_limit is not None and not time_limit > 0:
-            raise EtopError(f"time limit must be > 0 seconds, got {time_limit}")
+        if time_limit is not None and not 0 < time_limit < math.inf:
+            raise EtopError(f"time limit must be a finite number of seconds > 0, got "
+                            f"{time_limit} (leave it out for no limit)")
+        check_seed(seed)
         values = self.validate(params)
         if self.warm_up is not None and self.warm_up not in _warmed_up:
             self.warm_up()

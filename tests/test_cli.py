@@ -87,6 +87,14 @@ def test_malformed_input_gives_one_line_and_exit_2(files, case):
     assert named in lines[0], lines[0]
 
 
+def test_plot_refuses_a_plan_that_does_not_fit_the_instance(files):
+    folder, table = files
+    result = run("plot", folder / "inst.json", table["target id n+1 in a plan"][1],
+                 "-o", folder / "bad.png")
+    assert result.returncode == 2 and "unknown target 31" in result.stderr
+    assert not (folder / "bad.png").exists()
+
+
 def test_evaluate_exit_codes_and_json(files):
     folder, _ = files
     result = run("evaluate", folder / "inst.json", folder / "plan.json", "--json")
@@ -135,6 +143,13 @@ def test_generate_solve_evaluate_plot(tmp_path):
     (["generate", "--scale", "huge"], "unknown scale"),
     (["generate", "--seed", "x"], "invalid int value"),
     (["frobnicate"], "invalid choice"),
+    (["solve", "small-00", "--method", "greedy", "--seed", "-1"], "seed must be an integer"),
+    (["solve", "small-00", "--method", "greedy", "--time-limit", "inf"], "finite"),
+    (["solve", "small-00", "--method", "greedy", "-o", tempfile.gettempdir()], "a directory"),
+    (["generate", "-o", tempfile.gettempdir()], "a directory"),
+    (["plot", "small-00", "-o", "fig.txt"], "written as an image"),
+    (["batch", "--suite", "small", "--methods", "greedy", "--seeds=-1,2"], "seed must be"),
+    (["benchmark", "--limit-instances", "0"], "--limit-instances is 0"),
 ])
 def test_bad_options_give_one_line_and_exit_2(args, words):
     result = run(*args)
