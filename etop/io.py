@@ -36,6 +36,15 @@ def _require(data: dict, key: str, kind: type | tuple[type, ...], where: str) ->
     return value
 
 
+def _check_format(data: Any, expected: str, where: str) -> None:
+    """EtopError unless ``data`` is a JSON object tagged ``"format": expected``."""
+    if not isinstance(data, dict):
+        raise EtopError(f"{where}: expected a JSON object")
+    tag = data.get("format")
+    if tag != expected:
+        raise EtopError(f"{where}: format is {tag!r}, expected {expected!r}")
+
+
 def _numbers(values: Any, where: str) -> list[float]:
     if not isinstance(values, list) or any(
             isinstance(v, bool) or not isinstance(v, int | float) for v in values):
@@ -59,11 +68,7 @@ def instance_to_dict(instance: Instance) -> dict:
 
 def instance_from_dict(data: Any, where: str = "instance") -> Instance:
     """Build an instance from its JSON form; raises EtopError naming ``where`` on any flaw."""
-    if not isinstance(data, dict):
-        raise EtopError(f"{where}: expected a JSON object")
-    tag = data.get("format")
-    if tag != INSTANCE_FORMAT:
-        raise EtopError(f"{where}: format is {tag!r}, expected {INSTANCE_FORMAT!r}")
+    _check_format(data, INSTANCE_FORMAT, where)
     name = _require(data, "name", str, where)
     depot = _numbers(_require(data, "depot", list, where), f"{where}: depot")
     end = data.get("end")
@@ -194,11 +199,7 @@ def plan_to_dict(plan: PlanLike, instance_name: str = "") -> dict:
 
 def plan_from_dict(data: Any, where: str = "plan") -> Plan:
     """Parse a plan's JSON form; ids must be integers (range checks are the evaluator's)."""
-    if not isinstance(data, dict):
-        raise EtopError(f"{where}: expected a JSON object")
-    tag = data.get("format")
-    if tag != PLAN_FORMAT:
-        raise EtopError(f"{where}: format is {tag!r}, expected {PLAN_FORMAT!r}")
+    _check_format(data, PLAN_FORMAT, where)
     routes = _require(data, "routes", list, where)
     for k, route in enumerate(routes):
         if not isinstance(route, list):
