@@ -104,6 +104,9 @@ def plan_argument(path: str, instance: Instance) -> tuple[Plan, Evaluation]:
     (unknown or repeated target, wrong number of routes): that is bad input, not an
     infeasible plan."""
     plan = load_plan(path)
+    if plan.instance and plan.instance != instance.name:
+        print(f"etop: warning: {path} was made for instance {plan.instance!r}, not "
+              f"{instance.name!r}", file=sys.stderr)
     evaluation = evaluate(instance, plan)
     if not evaluation.structurally_valid:
         first = next(v for v in evaluation.violations if v.kind != "over_time")

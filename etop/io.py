@@ -207,7 +207,8 @@ def plan_from_dict(data: Any, where: str = "plan") -> Plan:
         for target in route:
             if isinstance(target, bool) or not isinstance(target, int):
                 raise EtopError(f"{where}: route {k} holds {target!r}, not an integer target id")
-    return Plan(routes)
+    name = data.get("instance", "")
+    return Plan(routes, instance=name if isinstance(name, str) else "")
 
 
 def load_plan(path: str | os.PathLike) -> Plan:

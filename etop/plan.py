@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -11,12 +11,16 @@ class Plan:
     """Routes as tuples of target ids, ``routes[k]`` flown by UAV k (0-based).
 
     A plan is only data: :func:`etop.evaluate` judges whether it is feasible for an instance.
+    ``instance`` is the name of the instance it was made for, when known ("" otherwise); it
+    is informative and takes no part in equality.
     """
 
     routes: tuple[tuple[int, ...], ...]
+    instance: str = field(default="", compare=False)
 
-    def __init__(self, routes: Iterable[Iterable[int]]) -> None:
+    def __init__(self, routes: Iterable[Iterable[int]], instance: str = "") -> None:
         object.__setattr__(self, "routes", tuple(tuple(route) for route in routes))
+        object.__setattr__(self, "instance", instance)
 
     @classmethod
     def empty(cls, num_uavs: int) -> Plan:

@@ -87,6 +87,13 @@ def test_malformed_input_gives_one_line_and_exit_2(files, case):
     assert named in lines[0], lines[0]
 
 
+def test_a_plan_made_for_another_instance_is_flagged(files):
+    folder, _ = files
+    result = run("evaluate", "small-03", folder / "plan.json")
+    assert result.returncode in (0, 1)
+    assert "was made for instance 'small-seed3', not 'small-03'" in result.stderr
+
+
 def test_plot_refuses_a_plan_that_does_not_fit_the_instance(files):
     folder, table = files
     result = run("plot", folder / "inst.json", table["target id n+1 in a plan"][1],
