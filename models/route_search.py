@@ -92,21 +92,10 @@ def _recreate(travel, service, reward, routes, lengths, times, owner, limit, end
     else:
         keys = rng.random(order.size)
     order = order[np.argsort(keys)]
-    K = routes.shape[0]
     for j in order:
-        best_cost, best_k, best_pos = np.inf, -1, -1
-        for k in range(K):
-            for pos in range(lengths[k] + 1):
-                cost = _insertion_cost(travel[k], service, routes[k], lengths[k], end, j, pos)
-                if times[k] + cost <= limit and cost < best_cost:
-                    best_cost, best_k, best_pos = cost, k, pos
-        if best_k >= 0:
-            k, L = best_k, lengths[best_k]
-            routes[k, best_pos + 1:L + 1] = routes[k, best_pos:L].copy()
-            routes[k, best_pos] = j
-            lengths[k] = L + 1
-            times[k] = _route_time(travel[k], service, routes[k], L + 1, end)
-            owner[j] = k
+        _, k, pos = _best_insertion(travel, service, routes, lengths, times, limit, end, j, -1)
+        if k >= 0:
+            _insert(travel, service, routes, lengths, times, owner, end, j, k, pos)
 
 
 @numba.njit(cache=True)
