@@ -32,7 +32,7 @@ from etop.errors import EtopError
 from etop.instance import Instance
 from etop.io import instance_from_dict, instance_to_dict
 from etop.result import ERROR, Result, _json_default
-from etop.solvers import check_seed, get_solver
+from etop.solvers import check_seed, check_time_limit, get_solver
 
 try:  # advisory lock against two batches appending to one file; POSIX only
     import fcntl
@@ -241,8 +241,7 @@ def plan_tasks(instances: Iterable[Instance], methods: Sequence[str],
     seeds = [int(seed) for seed in seeds]
     limits = _per_method(time_limit, methods, "a time limit")
     for method, limit in limits.items():
-        if limit is not None and not limit > 0:
-            raise EtopError(f"time limit of {method!r} must be > 0 seconds, got {limit}")
+        check_time_limit(limit, f"time limit of {method!r}")
     options = _per_method(params or {}, methods, "parameters")
     plans = []
     for method in methods:

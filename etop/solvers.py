@@ -14,6 +14,7 @@ Calling a solver validates the parameters, runs it, and has the evaluator re-sco
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import random
@@ -86,6 +87,13 @@ def check_seed(seed: object) -> None:
         raise EtopError(f"seed must be an integer >= 0, got {seed!r}")
 
 
+def check_time_limit(seconds: float | None, what: str = "time limit") -> None:
+    """EtopError unless ``seconds`` is None (no limit) or a finite number > 0."""
+    if seconds is not None and not 0 < seconds < math.inf:
+        raise EtopError(f"{what} must be > 0 seconds and finite, got {seconds} "
+                        "(leave it out for no limit)")
+
+
 SolverFunction = Callable[..., Result]
 
 
@@ -118,9 +126,7 @@ class Solver:
 
     def __call__(self, instance: Instance, *, seed: int | None = None,
                  time_limit: float | None = None, **params: Any) -> Result:
-        if time_limit is not None and not 0 < time_limit < math.inf:
-            raise EtopError(f"time limit must be a finite number of seconds > 0, got "
-                            f"{time_limit} (leave it out for no limit)")
+        check_time_limit(time_limit)
         check_seed(seed)
         values = self.validate(params)
         if self.warm_up is not None and self.warm_up not in _warmed_up:
@@ -194,9 +200,7 @@ def solve(instance: Instance, method: str = "greedy", *, seed: int | None = None
 def as_solver(name: str, obj: Any, *, params: Mapping[str, Param] | None = None,
               deterministic: bool = False, description: str = "") -> Solver:
     if isinstance(obj, Solver):
-        return obj if obj.name == name else Solver(name, obj.function, obj.params,
-                                                   obj.deterministic, obj.description,
-                                                   obj.warm_up)
+        return obj if obj.name == name else dataclasses.replace(obj, name=name)
     if inspect.isclass(obj) and callable(getattr(obj, "run", None)):
         return original_style(name, obj)
     if callable(obj):
