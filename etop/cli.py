@@ -27,7 +27,7 @@ from etop.io import (
     save_plan,
 )
 from etop.plan import Plan
-from etop.result import Result
+from etop.result import Result, Status
 from etop.solvers import get_solver, solvers
 
 IMAGE_SUFFIXES = (".png", ".pdf", ".svg")
@@ -159,7 +159,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(result.to_json())
     else:
         _print_result(result)
-    return 0 if result.status != "error" else 1
+    return 0 if result.status != Status.ERROR else 1
 
 
 def cmd_bound(args: argparse.Namespace) -> int:

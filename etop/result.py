@@ -4,20 +4,63 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 from typing import Any
+
+import numpy as np
 
 from etop.errors import EtopError
 from etop.evaluate import evaluate
 from etop.instance import Instance
 from etop.plan import Plan, PlanLike, as_plan
 
-OPTIMAL = "optimal"  # the plan is proven optimal
-FEASIBLE = "feasible"  # a feasible plan, no proof (the method ended by its own rule)
-TIME_LIMIT = "time_limit"  # stopped by the time limit, with the best plan found
-NO_SOLUTION = "no_solution"  # no plan was found
-ERROR = "error"  # the method raised or returned an invalid plan; see ``message``
-STATUSES = (OPTIMAL, FEASIBLE, TIME_LIMIT, NO_SOLUTION, ERROR)
+
+class Status(StrEnum):
+    """How a run ended. A ``str`` subclass: it compares equal to, and is written to JSON as,
+    its value (``Status.OPTIMAL == "optimal"``)."""
+
+    OPTIMAL = "optimal"  # the plan is proven optimal
+    FEASIBLE = "feasible"  # a feasible plan, no proof (the method ended by its own rule)
+    TIME_LIMIT = "time_limit"  # stopped by the time limit, with the best plan found
+    NO_SOLUTION = "no_solution"  # no plan was found
+    ERROR = "error"  # the method raised or returned an invalid plan; see ``message``
+
+    @classmethod
+    def parse(cls, value: object) -> Status:
+        """The status named ``value``; EtopError for any other value."""
+        try:
+            return cls(value)
+        except ValueError:
+            names = ", ".join(status.value for status in cls)
+            raise EtopError(f"unknown status {value!r} (one of {names})") from None
+
+
+OPTIMAL = Status.OPTIMAL
+FEASIBLE = Status.FEASIBLE
+TIME_LIMIT = Status.TIME_LIMIT
+NO_SOLUTION = Status.NO_SOLUTION
+ERROR = Status.ERROR
+
+#: A value of ``Result.stats``: JSON scalars only, so records stay flat and comparable.
+StatValue = bool | int | float | str | None
+Stats = dict[str, StatValue]
+
+
+def check_stats(stats: Mapping[str, Any], method: str) -> Stats:
+    """``stats`` as plain JSON scalars (numpy scalars converted); EtopError naming the method
+    and the key of the first value that is not a scalar."""
+    checked: Stats = {}
+    for key, value in stats.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        if not isinstance(key, str) or not isinstance(value, StatValue):
+            raise EtopError(f"method {method!r}: stats[{key!r}] is a {type(value).__name__}, "
+                            "expected a number, string, bool or None")
+        checked[key] = value
+    return checked
+
 
 JSON_KEYS = ("instance", "method", "params", "seed", "routes", "reward", "bound", "status",
              "seconds", "history", "message")
@@ -39,19 +82,24 @@ class Result:
     method: str
     routes: list[list[int]]
     reward: float
-    status: str
+    status: Status
     seconds: float = 0.0
     bound: float | None = None
     params: dict[str, Any] = field(default_factory=dict)
     seed: int | None = None
     history: list[list[float]] = field(default_factory=list)
     message: str = ""
-    stats: dict[str, Any] = field(default_factory=dict)
+    stats: Stats = field(default_factory=dict)
     time_limit: float | None = None
 
+    def __post_init__(self) -> None:
+        """Raises EtopError for an unknown status or a ``stats`` value that is not a scalar."""
+        self.status = Status.parse(self.status)
+        self.stats = check_stats(self.stats, self.method)
+
     @classmethod
-    def from_plan(cls, instance: Instance, method: str, plan: PlanLike | None, status: str,
-                  **fields: Any) -> Result:
+    def from_plan(cls, instance: Instance, method: str, plan: PlanLike | None,
+                  status: Status | str, **fields: Any) -> Result:
         """A result whose reward the evaluator computes from ``plan`` (None: empty plan).
 
         An infeasible plan turns the status into ``error`` with the first violation as message.

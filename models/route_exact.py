@@ -36,7 +36,7 @@ from etop.evaluate import evaluate
 from etop.generator import generate
 from etop.instance import Instance
 from etop.plan import Plan, as_plan
-from etop.result import OPTIMAL, TIME_LIMIT, Result
+from etop.result import ERROR, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
 from .master import RouteMaster, solve_packing
@@ -119,7 +119,7 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
         return None
     solver = get_solver(method)
     result = solver(instance, seed=seed, time_limit=max(0.1, time_limit))
-    return result.plan if result.status != "error" else None
+    return result.plan if result.status != ERROR else None
 
 
 def solve_exact(instance: Instance, *, seed: int | None = None,
