@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import signal
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -286,10 +287,17 @@ def run_batch(instances: Iterable[Instance], methods: Sequence[str],
             own = executor is None
             if own:
                 executor = ProcessPoolExecutor(
-                    max_workers=min(jobs or os.cpu_count() or 1, len(pending)))
+                    max_workers=min(jobs or os.cpu_count() or 1, len(pending)),
+                    initializer=_init_worker)
             try:
                 failures = _drain(executor, pending, done, file, total=len(tasks),
                                   failures=failures, progress=progress)
+            except BaseException:
+                # Interrupted (Ctrl-C, SIGTERM) or failed: runs in flight are lost anyway,
+                # and waiting for them could take as long as their time limits.
+                if own:
+                    _stop_workers(executor)
+                raise
             finally:
                 if own:
                     executor.shutdown(wait=True, cancel_futures=True)
@@ -297,6 +305,23 @@ def run_batch(instances: Iterable[Instance], methods: Sequence[str],
         if file is not None:
             file.close()
     return [done[task.key] for task in tasks]
+
+
+def _init_worker() -> None:
+    """Worker start-up: the default SIGTERM action, so that stopping a worker stops it even
+    when the parent (a forked CLI process) handles SIGTERM itself."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop_workers(executor: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes now, whatever they are running.
+
+    ``ProcessPoolExecutor`` has no public call for this (``shutdown`` waits for running
+    tasks), so this reaches for its process table.
+    """
+    processes = getattr(executor, "_processes", None) or {}
+    for process in list(processes.values()):
+        process.terminate()
 
 
 def _drain(executor: Executor, pending: list[Task], done: dict[RunKey, Result],

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from etop import cli_batch
+from etop.cli_process import EXIT_TERMINATED, Terminated, command_process
 from etop.errors import EtopError
 from etop.evaluate import Evaluation, evaluate
 from etop.generator import SUITES, generate, suite, suite_instance
@@ -272,8 +273,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     try:
-        args = build_parser().parse_args(argv)
-        return args.run(args)
+        with command_process():
+            args = build_parser().parse_args(argv)
+            return args.run(args)
     except EtopError as exc:
         if debug:
             traceback.print_exc()
@@ -288,6 +290,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("etop: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("etop: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except Exception as exc:  # a bug in etop or a plug-in: one line unless --debug
         if debug:
             traceback.print_exc()
