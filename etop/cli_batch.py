@@ -16,7 +16,7 @@ import platform
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -27,7 +27,7 @@ from etop.errors import EtopError
 from etop.generator import SUITES, suite
 from etop.instance import Instance
 from etop.io import load_instance
-from etop.report import build_report, headline_rows, markdown_table, write_report
+from etop.report import Report, build_report, headline_rows, markdown_table, write_report
 from etop.result import ERROR
 
 INSTANCE_SUFFIXES = (".json", ".txt")
@@ -144,6 +144,18 @@ def _summary(results: list, seconds: float, path: Path) -> str:
     return f"{len(results)} runs ({errors} errors) recorded in {path}; {seconds:.1f} s"
 
 
+def _write_report(report: Report, out: Path, plots: bool,
+                  instances: Mapping[str, Instance] | None = None) -> list[Path]:
+    """The report's tables into ``out`` and, with ``plots``, its figures into ``out/plots``,
+    embedded in report.md; ``etop report`` and ``etop benchmark`` write the same report."""
+    figures: dict[Path, str] = {}
+    if plots:
+        from etop.plotting import write_plots  # matplotlib loads only for commands that plot
+
+        figures = write_plots(report, out / "plots", instances)
+    return [*write_report(report, out, figures), *figures]
+
+
 # ---- commands ------------------------------------------------------------------------------
 def cmd_batch(args: argparse.Namespace) -> int:
     instances = load_instances(_names(args.suite or ""), args.instances)
@@ -162,7 +174,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     results = [result for source in args.results for result in read_results(source)]
     named = {i.name: i for i in load_instances([], args.instances)} if args.instances else {}
     report = build_report(results, named)
-    written = write_report(report, args.output, plots=not args.no_plots, instances=named)
+    written = _write_report(report, Path(args.output), not args.no_plots, named)
     sys.stdout.write(markdown_table(headline_rows(report)))
     print(f"wrote {len(written)} files to {args.output}", file=sys.stderr)
     return 0
@@ -192,8 +204,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                      f"{sum(r.status == ERROR for r in results)} | {elapsed:.0f} |")
         print(f"{entry.name}: {len(results)} runs, {elapsed:.0f} s", file=sys.stderr)
     wall = time.time() - started
-    report = build_report(read_results(out / "benchmark"), methods=methods)
-    write_report(report, out, plots=not args.no_plots)
+    report = build_report(read_results(out / "benchmark"))
+    _write_report(report, out, not args.no_plots)
     limit_text = ", ".join(f"{m} {limits[m]} s" if limits[m] else f"{m} none" for m in methods)
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"
     (out / "benchmark.md").write_text(

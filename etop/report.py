@@ -37,6 +37,10 @@ from etop.result import ERROR, OPTIMAL, Result
 #: Rewards closer than this count as equal (rewards are sums of target rewards).
 REWARD_TOLERANCE = 1e-6
 
+#: Methods in reading order: the exact methods (their bounds are the reference), the paper's
+#: heuristics in the paper's order, then the other heuristics.
+METHOD_ORDER = ("exact", "mip", "ga", "aco", "pso", "ortools", "greedy")
+
 _SUITE_MEMBER = re.compile(r"^(?P<suite>.+)-(?P<index>\d+)$")
 
 
@@ -165,19 +169,26 @@ def _scales(results: Sequence[Result]) -> list[str]:
     return [name for name in (*SUITES, "other") if name in found]
 
 
+def method_order(found: Iterable[str], first: Sequence[str] = ()) -> list[str]:
+    """The order of methods in every table and plot: those in ``first`` as given, then the
+    rest in :data:`METHOD_ORDER`, then any others alphabetically (only methods in
+    ``found``)."""
+    found = set(found)
+    ranked = [*first, *METHOD_ORDER, *sorted(found)]
+    return [method for method in dict.fromkeys(ranked) if method in found]
+
+
 def build_report(results: Iterable[Result], instances: Mapping[str, Instance] | None = None,
-                 methods: Sequence[str] | None = None) -> Report:
+                 methods: Sequence[str] = ()) -> Report:
     """Summarise ``results``; a run recorded twice (same run key) counts once (the last).
 
-    ``instances`` supply the reachable-reward bound of non-suite instances; ``methods`` fixes
-    the order of the methods in tables and plots (default: alphabetical; others follow).
+    ``instances`` supply the reachable-reward bound of non-suite instances; ``methods`` come
+    first in tables and plots, the others follow in :func:`method_order`.
     """
     unique = list({result_key(result): result for result in results}.values())
     if not unique:
         raise EtopError("no results to report")
-    found = sorted({result.method for result in unique})
-    methods = [m for m in methods or () if m in found] + [
-        m for m in found if m not in (methods or ())]
+    methods = method_order((result.method for result in unique), methods)
     unique.sort(key=lambda r: (r.instance, methods.index(r.method),
                                -1 if r.seed is None else r.seed))
     scales = _scales(unique)
@@ -246,8 +257,43 @@ def headline_rows(report: Report) -> list[dict[str, Any]]:
             for method in report.methods]
 
 
-def markdown_report(report: Report) -> str:
-    """The whole report as one Markdown document."""
+#: What a dash means in each column that can hold one, per table.
+_DASH_MEANINGS = {
+    "headline": {"gap": "no run of this method on this scale has a known UB"},
+    "summary": {"optimal_share": "optimum not proven for any instance of this scale",
+                "mean_gap": "no UB known for any instance of this scale",
+                "max_gap": "no UB known for any instance of this scale",
+                "reward": "every run of this method failed",
+                "seconds": "every run of this method failed"},
+    "bounds": {"ub": "no bound known for this instance"},
+    "per_instance": {"optimal_share": "the optimum of this instance is not proven",
+                     "gap": "no UB known for this instance",
+                     "ub": "no UB known for this instance",
+                     "reward": "every run of this method failed",
+                     "seconds": "every run of this method failed"},
+}
+
+
+def _dash_note(rows: Sequence[Mapping[str, Any]], table: str) -> str:
+    """One line under a table saying what its dashes mean (empty when it has none)."""
+    dashed = [column for column in (rows[0] if rows else ())
+              if any(row.get(column) is None for row in rows)]
+    columns_by_meaning: dict[str, list[str]] = {}
+    for column in dashed:
+        meaning = next((meaning for key, meaning in _DASH_MEANINGS[table].items()
+                        if column.endswith(key)), "no value")
+        columns_by_meaning.setdefault(meaning, []).append(f"`{column}`")
+    notes = [f"{', '.join(columns)}: {meaning}" for meaning, columns in columns_by_meaning.items()]
+    return f"– in {'; in '.join(notes)}.\n" if notes else ""
+
+
+def _table(rows: Sequence[Mapping[str, Any]], table: str) -> str:
+    return markdown_table(rows) + _dash_note(rows, table)
+
+
+def markdown_report(report: Report, figures: Mapping[str, str] | None = None) -> str:
+    """The whole report as one Markdown document; ``figures`` (image path relative to the
+    document -> caption) are embedded after the summary tables, in their order."""
     sources: dict[str, int] = {}
     for bound in report.bounds.values():
         sources[bound.source] = sources.get(bound.source, 0) + 1
@@ -264,33 +310,41 @@ def markdown_report(report: Report) -> str:
           for b in report.bounds.values()
           if b.value is not None and b.best_reward > b.value + REWARD_TOLERANCE],
         "## Mean gap to UB per method and scale\n",
-        markdown_table(headline_rows(report)),
+        _table(headline_rows(report), "headline"),
         "## Per scale and method\n",
-        markdown_table(report.summary),
+        "`optimal_share`: the share of a method's runs on instances with a proven optimum "
+        "that reach it; rewards and seconds leave out runs that failed (`errors`).\n",
+        _table(report.summary, "summary"),
+    ]
+    if figures:
+        parts += ["## Figures\n",
+                  *[f"![{caption}]({path})\n\n{caption}.\n"
+                    for path, caption in figures.items()]]
+    parts += [
         "## Bounds per instance\n",
-        markdown_table(report.bound_rows()),
+        _table(report.bound_rows(), "bounds"),
         "## Per instance and method\n",
-        markdown_table(report.per_instance),
+        _table(report.per_instance, "per_instance"),
     ]
     return "\n".join(parts)
 
 
-def write_report(report: Report, out: str | os.PathLike, *, plots: bool = True,
-                 instances: Mapping[str, Instance] | None = None) -> list[Path]:
-    """Write report.md, summary.csv, instances.csv, bounds.csv and (``plots``) the PNG plots
-    under ``out/plots`` (``instances``: for route maps of non-suite instances); returns the
-    paths written."""
+def write_report(report: Report, out: str | os.PathLike,
+                 figures: Mapping[str | os.PathLike, str] | None = None) -> list[Path]:
+    """Write report.md, summary.csv, instances.csv and bounds.csv into ``out``; report.md
+    embeds ``figures`` (image file -> caption, e.g. from
+    :func:`etop.plotting.write_plots`) by their paths relative to ``out``. Returns the paths
+    written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    files = {"report.md": markdown_report(report), "summary.csv": csv_text(report.summary),
+    embedded = {Path(os.path.relpath(path, out)).as_posix(): caption
+                for path, caption in (figures or {}).items()}
+    files = {"report.md": markdown_report(report, embedded),
+             "summary.csv": csv_text(report.summary),
              "instances.csv": csv_text(report.per_instance),
              "bounds.csv": csv_text(report.bound_rows())}
     written = []
     for name, text in files.items():
         (out / name).write_text(text, encoding="utf-8")
         written.append(out / name)
-    if plots:
-        from etop.plotting.figures import write_plots  # matplotlib loads only when plotting
-
-        written += write_plots(report, out / "plots", instances)
     return written

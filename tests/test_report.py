@@ -4,13 +4,23 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 
 import pytest
 
 import etop
 from etop import EtopError, Result
 from etop.batch import read_results
-from etop.report import build_report, headline_rows, markdown_report, scale_of, write_report
+from etop.cli_batch import BENCHMARK
+from etop.plotting import write_plots
+from etop.report import (
+    build_report,
+    headline_rows,
+    markdown_report,
+    method_order,
+    scale_of,
+    write_report,
+)
 from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT
 
 
@@ -61,7 +71,7 @@ def test_bounds_prefer_the_optimum_then_the_tightest_bound_then_reachable(result
 def test_summary_figures_per_scale_and_method(results_file):
     report = build_report(read_results(results_file))
     rows = {(row["scale"], row["method"]): row for row in report.summary}
-    assert list(rows) == [("small", "exact"), ("small", "ga"), ("small", "mip"),
+    assert list(rows) == [("small", "exact"), ("small", "mip"), ("small", "ga"),
                           ("small", "mip-loose"), ("medium", "mip"), ("medium", "ortools")]
     ga = rows["small", "ga"]
     reachable = etop.suite_instance("small-02").reachable_reward
@@ -94,17 +104,14 @@ def test_per_instance_rows(results_file):
     assert report.gaps("small", "mip") == [pytest.approx(0.375)]
 
 
-def test_markdown_csv_and_plots_are_written(results_file, tmp_path):
+def test_markdown_and_csv_are_written(results_file, tmp_path):
     report = build_report(read_results(results_file))
     written = write_report(report, tmp_path / "out")
-    names = sorted(p.name for p in written)
-    assert names == sorted(["report.md", "summary.csv", "instances.csv", "bounds.csv",
-                            "rewards.png", "times.png", "gaps.png", "convergence-small.png",
-                            "routes-small.png", "convergence-medium.png",
-                            "routes-medium.png"])
-    assert all(p.stat().st_size > 0 for p in written)
+    assert sorted(p.name for p in written) == sorted(
+        ["report.md", "summary.csv", "instances.csv", "bounds.csv"])
     markdown = (tmp_path / "out" / "report.md").read_text()
     assert f"| ga | {100 * _ga_small_gap():.2f}% | – |" in markdown
+    assert "![" not in markdown  # no figures given, none promised
     with (tmp_path / "out" / "summary.csv").open() as file:
         rows = list(csv.DictReader(file))
     ga = next(r for r in rows if (r["scale"], r["method"]) == ("small", "ga"))
@@ -112,6 +119,43 @@ def test_markdown_csv_and_plots_are_written(results_file, tmp_path):
     assert ga["optimal_share"] == "0.0"
     mip = next(r for r in rows if (r["scale"], r["method"]) == ("small", "mip"))
     assert mip["optimal_share"] == ""
+
+
+def test_the_report_embeds_every_plot_relative_to_itself(results_file, tmp_path):
+    report = build_report(read_results(results_file))
+    out = tmp_path / "out"
+    figures = write_plots(report, out / "plots")
+    assert sorted(p.name for p in figures) == sorted(
+        ["rewards.png", "times.png", "gaps.png", "convergence-small.png", "routes-small.png",
+         "convergence-medium.png", "routes-medium.png"])
+    write_report(report, out, figures)
+    markdown = (out / "report.md").read_text()
+    embedded = re.findall(r"!\[([^]]+)\]\(([^)]+)\)", markdown)
+    assert [path for _, path in embedded] == [f"plots/{p.name}" for p in figures]
+    assert all((out / path).is_file() for _, path in embedded)
+    assert [caption for caption, _ in embedded] == list(figures.values())
+
+
+def test_every_dash_in_a_table_is_explained_under_it():
+    runs = [_run("small-00", "exact", 100, OPTIMAL, bound=100),
+            _run("medium-00", "mip", 190, TIME_LIMIT, bound=200)]
+    markdown = markdown_report(build_report(runs))
+    summary = markdown.split("## Per scale and method")[1].split("##")[0]
+    assert "| medium | mip | 1 | 1 | 0 | 190.0 | 190 | 190 | 1.00 | 5.00% | 5.00% | – |" in summary
+    assert summary.rstrip().endswith(
+        "– in `optimal_share`: optimum not proven for any instance of this scale.")
+    headline = markdown.split("## Mean gap to UB")[1].split("##")[0]
+    assert "– in `small gap`, `medium gap`: no run of this method on this scale" in headline
+
+
+def test_methods_follow_one_order_in_every_report():
+    """The benchmark's report and ``etop report`` of its records list methods alike:
+    METHOD_ORDER, whatever order the records come in, then unknown methods alphabetically."""
+    runs = [_run("small-00", method, 10) for method in ("pso", "zz", "ortools", "ga", "aa",
+                                                        "aco", "exact")]
+    assert build_report(runs).methods == ["exact", "ga", "aco", "pso", "ortools", "aa", "zz"]
+    assert build_report(runs, methods=["ga"]).methods[:2] == ["ga", "exact"]
+    assert method_order(BENCHMARK.methods) == list(BENCHMARK.methods)
 
 
 def _ga_small_gap() -> float:

@@ -13,8 +13,9 @@ from etop.result import ERROR, Result
 
 def plot_convergence(results: Sequence[Result], ub: float | None = None,
                      ax: Axes | None = None, methods: Sequence[str] | None = None) -> Axes:
-    """One step line per run (``history`` = [seconds, best reward] pairs), coloured by method;
-    runs without a history are skipped. ``ub`` draws the upper bound as a dashed line.
+    """One step line per run (``history`` = [seconds, best reward] pairs), coloured by method,
+    on a log time axis labelled at powers of ten (times below 1 ms are drawn at 1 ms); runs
+    without a history are skipped. ``ub`` draws the upper bound as a dashed line.
     ``methods`` fixes the colour order (default: order of appearance)."""
     ax = ax or new_axes((6, 4))
     methods = list(methods or dict.fromkeys(r.method for r in results))
@@ -33,7 +34,7 @@ def plot_convergence(results: Sequence[Result], ub: float | None = None,
         ax.axhline(ub, color="black", ls="--", lw=1, label="UB")
     ax.set_xscale("log")
     plain_log_axis(ax.xaxis)
-    ax.set_xlabel("seconds")
+    ax.set_xlabel("wall seconds (log)")
     ax.set_ylabel("best reward")
     if results:
         ax.set_title(results[0].instance, fontsize=9)

@@ -1,4 +1,4 @@
-"""The route map of a result's plan (the lead's plot_plan, titled with the method)."""
+"""The route map of a result's plan: :func:`plot_plan`, titled with the method and seed."""
 
 from __future__ import annotations
 
@@ -10,11 +10,10 @@ from etop.result import Result
 
 
 def plot_routes(instance: Instance, result: Result, ax: Axes | None = None,
-                legend: bool = True) -> Axes:
-    """``result``'s routes on the map of ``instance``; the title names the method and seed."""
-    ax = plot_plan(instance, result.plan, ax=ax)
+                legend_size: float = 8) -> Axes:
+    """``result``'s routes on the map of ``instance`` (see :func:`plot_plan`); the title adds
+    the method and seed that found them."""
+    ax = plot_plan(instance, result.plan, ax=ax, legend_size=legend_size)
     seed = "" if result.seed is None else f", seed {result.seed}"
     ax.set_title(f"{ax.get_title()}\n{result.method}{seed}", fontsize=8)
-    if not legend and ax.get_legend() is not None:
-        ax.get_legend().remove()
     return ax
