@@ -36,6 +36,26 @@ def _point(value: Sequence[float], name: str) -> tuple[float, float]:
     return float(point[0]), float(point[1])
 
 
+def _check_scale(instance: Instance) -> None:
+    """EtopError when distances or flight times of the instance would overflow float64.
+
+    Finite coordinates such as 1e300 still give infinite distances (their squares overflow),
+    and an infinite leg time would make every plan look infeasible or every bound infinite.
+    """
+    xs = [instance.depot[0], *instance.x] + ([instance.end[0]] if instance.end else [])
+    ys = [instance.depot[1], *instance.y] + ([instance.end[1]] if instance.end else [])
+    span = math.hypot(max(xs) - min(xs), max(ys) - min(ys))
+    with np.errstate(over="ignore"):
+        longest_leg = np.float64(span) ** 2
+    if not math.isfinite(span) or not math.isfinite(longest_leg):
+        raise EtopError(f"coordinates span {span:g} map units: distances overflow; rescale "
+                        "the instance")
+    slowest = float(instance.speeds.min())
+    if not math.isfinite(span / slowest):
+        raise EtopError(f"coordinates span {span:g} map units and the slowest speed is "
+                        f"{slowest:g}: flight times overflow; rescale the instance")
+
+
 @dataclass(frozen=True, eq=False)
 class Instance:
     """An immutable ETOP instance.
@@ -45,8 +65,8 @@ class Instance:
     Time units are those of ``tmax``; a leg of distance d flown by UAV k takes ``d / speeds[k]``.
 
     Raises :class:`etop.EtopError` naming the field and index of the first invalid value:
-    non-finite numbers, speed <= 0, reward < 0, service < 0, tmax <= 0, no UAV, or lengths
-    that do not match.
+    non-finite numbers, speed <= 0, reward < 0, service < 0, tmax <= 0, no UAV, lengths
+    that do not match, or coordinates so far apart that distances or flight times overflow.
     """
 
     name: str
@@ -90,6 +110,7 @@ class Instance:
         if not math.isfinite(tmax) or tmax <= 0:
             raise EtopError(f"tmax is {tmax:g}, expected a finite number > 0")
         set_(self, "tmax", tmax)
+        _check_scale(self)
 
     # ---- sizes ---------------------------------------------------------------------------
     @property
