@@ -17,12 +17,11 @@ from etop import cli_batch
 from etop.cli_process import EXIT_TERMINATED, Terminated, command_process
 from etop.errors import EtopError
 from etop.evaluate import Evaluation, evaluate
-from etop.generator import SUITES, generate, suite, suite_instance
+from etop.generator import generate
 from etop.instance import Instance
 from etop.io import (
     check_output_file,
     instance_to_dict,
-    load_instance,
     load_plan,
     save_instance,
     save_plan,
@@ -30,6 +29,7 @@ from etop.io import (
 from etop.plan import Plan
 from etop.result import Result, Status
 from etop.solvers import get_solver, solvers
+from etop.suites import SUITES, resolve_instance, suite
 
 IMAGE_SUFFIXES = (".png", ".pdf", ".svg")
 EXIT_BAD_INPUT = 2
@@ -41,16 +41,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise EtopError(f"{message} (see '{self.prog} --help')")
-
-
-def instance_argument(text: str) -> Instance:
-    """An instance from a file (etop JSON or Chao .txt) or a suite member name like small-03."""
-    if Path(text).exists():
-        return load_instance(text)
-    suite_name = text.rpartition("-")[0]
-    if suite_name in SUITES:
-        return suite_instance(text)
-    raise EtopError(f"{text}: no such file, and not a suite instance name such as 'small-03'")
 
 
 def parse_params(pairs: Sequence[str]) -> dict[str, str]:
@@ -85,7 +75,7 @@ def cmd_suite(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    instance = instance_argument(args.instance)
+    instance = resolve_instance(args.instance)
     reachable = instance.reachable.any(axis=0)
     speeds = ", ".join(f"{s:g}" for s in instance.speeds)
     print(f"instance      {instance.name}")
@@ -116,7 +106,7 @@ def plan_argument(path: str, instance: Instance) -> tuple[Plan, Evaluation]:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    instance = instance_argument(args.instance)
+    instance = resolve_instance(args.instance)
     plan, evaluation = plan_argument(args.plan, instance)
     if args.json:
         data = evaluation.to_dict()
@@ -146,7 +136,7 @@ def _print_result(result: Result) -> None:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    instance = instance_argument(args.instance)
+    instance = resolve_instance(args.instance)
     if args.output:
         check_output_file(args.output)  # before the run, so that no result is lost
     params: dict[str, object] = dict(parse_params(args.param))
@@ -164,7 +154,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_bound(args: argparse.Namespace) -> int:
-    instance = instance_argument(args.instance)
+    instance = resolve_instance(args.instance)
     result = get_solver(args.method)(instance, time_limit=args.time_limit)
     source = result.stats.get("bound_source", "unknown")
     if result.bound is None:
@@ -182,7 +172,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     if output.suffix.lower() not in IMAGE_SUFFIXES:
         raise EtopError(f"{output}: the plot is written as an image; name it "
                         f"{' or '.join(IMAGE_SUFFIXES)}")
-    instance = instance_argument(args.instance)
+    instance = resolve_instance(args.instance)
     plan = plan_argument(args.plan, instance)[0] if args.plan else None
     ax = plot_plan(instance, plan)
     output.parent.mkdir(parents=True, exist_ok=True)
@@ -229,7 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_suite)
 
     p = sub.add_parser("show", help="summarise an instance")
-    p.add_argument("instance", help="instance file (etop JSON or Chao .txt) or e.g. small-03")
+    p.add_argument("instance", help="instance file (etop JSON or Chao .txt) or a name such as "
+                   "small-03 or p4.2.a")
     p.set_defaults(run=cmd_show)
 
     p = sub.add_parser("evaluate", help="score a plan; exit 0 feasible, 1 infeasible, 2 bad input")

@@ -1,14 +1,15 @@
 """Seeded random instances with the original benchmark's distributions.
 
-REFERENCE.md section 2 (the original evaluate.py): for map size M, every UAV's speed is drawn
-uniformly from {10, 15, 30}; each target has integer ``x, y = randint(1, M) - M/2`` (the depot
-is at (0, 0)), reward ``randint(1, 10)`` and service time ``randint(5, 30)``, bounds inclusive;
-``T_max = M / 15``.
+The original benchmark's generator (its evaluate.py; docs/background.md section 3): for map
+size M, every UAV's speed is drawn uniformly from {10, 15, 30}; each target has integer
+``x, y = randint(1, M) - M/2`` (the depot is at (0, 0)), reward ``randint(1, 10)`` and service
+time ``randint(5, 30)``, bounds inclusive; ``T_max = M / 15``.
 
 etop draws them with ``numpy.random.default_rng(seed)`` (PCG64, identical on every platform) in
 this order: K speeds, then n values each of x, y, reward, service.
 
-Named suites: ``small``, ``medium`` and ``large`` hold 10 instances each, ``<scale>-00`` to
+Generated suites (:data:`GENERATED_SUITES`; :mod:`etop.suites` registers them with the Chao
+benchmark's): ``small``, ``medium`` and ``large`` hold 10 instances each, ``<scale>-00`` to
 ``<scale>-09``, where instance i of a scale uses seed ``SUITE_SEED_BASE[scale] + i``.
 
 Tight companion suites ``medium-tight`` and ``large-tight`` hold the same instances (same seeds)
@@ -59,9 +60,9 @@ SUITE_SIZE = 10
 
 
 @dataclass(frozen=True)
-class Suite:
-    """A named list of generated instances: ``scale`` distributions, seeds base..base+size-1,
-    T_max multiplied by ``tmax_factor``."""
+class GeneratedSuite:
+    """A named list of generated instances ``<name>-00`` ..: ``scale`` distributions, seeds
+    base..base+size-1, T_max multiplied by ``tmax_factor``."""
 
     name: str
     scale: str
@@ -69,11 +70,29 @@ class Suite:
     size: int = SUITE_SIZE
     tmax_factor: float = 1.0
 
+    def members(self) -> list[str]:
+        """The instance names, ``<name>-00`` to ``<name>-<size-1>``."""
+        return [f"{self.name}-{i:02d}" for i in range(self.size)]
 
-SUITES: dict[str, Suite] = {
-    **{scale: Suite(scale, scale, SUITE_SEED_BASE[scale]) for scale in SCALES},
-    "medium-tight": Suite("medium-tight", "medium", SUITE_SEED_BASE["medium"], tmax_factor=0.6),
-    "large-tight": Suite("large-tight", "large", SUITE_SEED_BASE["large"], tmax_factor=0.5),
+    def instance(self, member: str) -> Instance:
+        """One member by name; EtopError when ``member`` is not in this suite."""
+        members = self.members()
+        if member not in members:
+            raise EtopError(f"suite {self.name!r} has {self.size} instances, {members[0]} to "
+                            f"{members[-1]}; no {member!r}")
+        index = members.index(member)
+        instance = generate(self.scale, self.seed_base + index, name=member)
+        if self.tmax_factor != 1.0:
+            instance = instance.replace(tmax=instance.tmax * self.tmax_factor)
+        return instance
+
+
+GENERATED_SUITES: dict[str, GeneratedSuite] = {
+    **{scale: GeneratedSuite(scale, scale, SUITE_SEED_BASE[scale]) for scale in SCALES},
+    "medium-tight": GeneratedSuite("medium-tight", "medium", SUITE_SEED_BASE["medium"],
+                                   tmax_factor=0.6),
+    "large-tight": GeneratedSuite("large-tight", "large", SUITE_SEED_BASE["large"],
+                                  tmax_factor=0.5),
 }
 
 
@@ -108,28 +127,3 @@ def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None
     return Instance(name=name or f"{scale}-seed{seed}", depot=(0.0, 0.0), x=x, y=y,
                     reward=reward, service=service, speeds=speeds,
                     tmax=M / 15 if tmax is None else tmax)
-
-
-def suite(name: str) -> list[Instance]:
-    """The instances of a named suite (see :data:`SUITES`), named ``<suite>-00`` ..."""
-    if name not in SUITES:
-        raise EtopError(f"unknown suite {name!r}; choose one of {', '.join(SUITES)}")
-    spec = SUITES[name]
-    instances = []
-    for i in range(spec.size):
-        instance = generate(spec.scale, spec.seed_base + i, name=f"{name}-{i:02d}")
-        if spec.tmax_factor != 1.0:
-            instance = instance.replace(tmax=instance.tmax * spec.tmax_factor)
-        instances.append(instance)
-    return instances
-
-
-def suite_instance(name: str) -> Instance:
-    """One suite member by its name, e.g. ``"small-03"``."""
-    suite_name, _, index = name.rpartition("-")
-    if suite_name not in SUITES or not index.isdigit():
-        raise EtopError(f"{name!r} is not a suite instance name such as 'small-03'")
-    members = suite(suite_name)
-    if int(index) >= len(members):
-        raise EtopError(f"suite {suite_name!r} has {len(members)} instances; no {name!r}")
-    return members[int(index)]

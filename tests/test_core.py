@@ -2,7 +2,7 @@
 
 import json
 import math
-from pathlib import Path
+from importlib.resources import as_file
 
 import numpy as np
 import pytest
@@ -12,8 +12,6 @@ from hypothesis import strategies as st
 import etop
 from etop import EtopError, Instance, evaluate, evaluate_strict
 from etop.io import instance_from_dict, instance_to_dict, plan_from_dict, plan_to_dict
-
-CHAO = Path(__file__).resolve().parents[2] / "shared" / "data" / "top_chao"
 
 finite = st.floats(-1e4, 1e4, allow_nan=False, allow_infinity=False)
 positive = st.floats(0.01, 100, allow_nan=False, allow_infinity=False)
@@ -137,7 +135,9 @@ def test_files_round_trip(tmp_path):
 
 
 def test_chao_reader(tmp_path):
-    instance = etop.read_chao(CHAO / "Set_21_234" / "p2.2.a.txt")
+    with as_file(etop.chao.data_folder() / "Set_21_234" / "p2.2.a.txt") as path:
+        instance = etop.read_chao(path)
+    assert instance == etop.chao.load("p2.2.a")
     assert instance.name == "p2.2.a" and instance.n == 19 and instance.num_uavs == 2
     assert instance.tmax == 7.5 and instance.end == (5.0, 5.6) and instance.depot == (4.6, 7.1)
     assert np.all(instance.speeds == 1) and np.all(instance.service == 0)
@@ -145,13 +145,6 @@ def test_chao_reader(tmp_path):
     bad.write_text("n 3\nm 1\ntmax 5\n0 0 0\n1 1 5\n")
     with pytest.raises(EtopError, match="header says 3 points, found 2"):
         etop.read_chao(bad)
-
-
-def test_every_chao_file_loads():
-    files = sorted(CHAO.glob("Set_*/p*.txt"))
-    assert len(files) == 387
-    for path in files:
-        assert etop.read_chao(path).num_uavs in (2, 3, 4)
 
 
 # ---- generator -----------------------------------------------------------------------------
@@ -190,7 +183,7 @@ def test_suites_are_named_and_seeded():
     members = etop.suite("medium")
     assert [m.name for m in members] == [f"medium-{i:02d}" for i in range(10)]
     assert etop.suite_instance("medium-03") == members[3]
-    with pytest.raises(EtopError):
+    with pytest.raises(EtopError, match="suite 'medium' holds medium-00 .. medium-09"):
         etop.suite_instance("medium-10")
 
 

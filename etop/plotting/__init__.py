@@ -1,7 +1,7 @@
 """Plots, one function a module; each takes data and an optional matplotlib Axes and returns
 the Axes it drew on. Without an Axes a plot draws on a new Figure made without pyplot (display
-``ax.figure`` in a notebook, save it with ``ax.figure.savefig``): plotting never selects or switches the
-matplotlib backend. :func:`write_plots` writes a report's figures as PNG files."""
+``ax.figure`` in a notebook, save it with ``ax.figure.savefig``): plotting never selects or
+switches the matplotlib backend. :func:`write_plots` writes a report's figures as PNG files."""
 
 from etop.plotting.convergence import plot_convergence
 from etop.plotting.figures import write_plots
