@@ -6,10 +6,11 @@ Data flows one way: :class:`Instance` -> a solver (:func:`solve`) -> :class:`Pla
 
 from pathlib import Path as _Path
 
+from etop import chao
 from etop.batch import run_batch
 from etop.errors import EtopError, InfeasiblePlanError
 from etop.evaluate import Evaluation, Violation, evaluate, evaluate_strict, route_time
-from etop.generator import SCALES, SUITES, generate, suite, suite_instance
+from etop.generator import SCALES, generate
 from etop.instance import Instance
 from etop.io import (
     load_instance,
@@ -21,6 +22,7 @@ from etop.io import (
 from etop.plan import Plan
 from etop.result import Result
 from etop.solvers import Param, Solver, get_solver, register, solve, solvers
+from etop.suites import SUITES, resolve_instance, suite, suite_instance
 
 __all__ = [
     "SCALES",
@@ -34,6 +36,7 @@ __all__ = [
     "Result",
     "Solver",
     "Violation",
+    "chao",
     "evaluate",
     "evaluate_strict",
     "generate",
@@ -42,6 +45,7 @@ __all__ = [
     "load_plan",
     "read_chao",
     "register",
+    "resolve_instance",
     "route_time",
     "run_batch",
     "save_instance",

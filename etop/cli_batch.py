@@ -24,11 +24,11 @@ from typing import Any
 
 from etop.batch import dask_executor, read_results, results_path, run_batch
 from etop.errors import EtopError
-from etop.generator import SUITES, suite
 from etop.instance import Instance
 from etop.io import load_instance
 from etop.report import Report, build_report, headline_rows, markdown_table, write_report
 from etop.result import ERROR
+from etop.suites import SUITES, resolve_instance, suite
 
 INSTANCE_SUFFIXES = (".json", ".txt")
 
@@ -117,9 +117,7 @@ def parse_method_params(items: Sequence[str]) -> dict[str, dict[str, str]]:
 
 def load_instances(suites: Sequence[str], sources: Sequence[str]) -> list[Instance]:
     """Instances of named suites, then of files, folders (every .json/.txt inside, sorted)
-    or suite member names such as ``small-03``."""
-    from etop.cli import instance_argument  # the lead's loader; cli imports this module
-
+    or names such as ``small-03`` and ``p4.2.a`` (see :func:`etop.suites.resolve_instance`)."""
     instances = [instance for name in suites for instance in suite(name)]
     for source in sources:
         path = Path(source)
@@ -129,7 +127,7 @@ def load_instances(suites: Sequence[str], sources: Sequence[str]) -> list[Instan
                 raise EtopError(f"{path}: no .json or .txt instance file in this folder")
             instances.extend(load_instance(file) for file in files)
         else:
-            instances.append(instance_argument(source))
+            instances.append(resolve_instance(source))
     if not instances:
         raise EtopError("no instances: give --suite and/or --instances")
     return instances
@@ -238,9 +236,11 @@ def _source_version() -> str:
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Add ``batch``, ``report`` and ``benchmark`` to the ``etop`` subcommands."""
     p = subparsers.add_parser("batch", help="run every (instance, method, seed) once; resumable")
-    p.add_argument("--suite", help=f"comma list of suites ({', '.join(SUITES)})")
+    p.add_argument("--suite", help=f"comma list of suites ({', '.join(SUITES)}; chao-N is set N "
+                   "of the Chao TOP benchmark)")
     p.add_argument("--instances", nargs="+", default=[], metavar="PATH",
-                   help="instance folders (every .json/.txt), files or names like small-03")
+                   help="instance folders (every .json/.txt), files or names like small-03 "
+                   "or p4.2.a")
     p.add_argument("--methods", "-m", required=True, help="comma list of solver names")
     p.add_argument("--seeds", default="1",
                    help="count (seeds 0..N-1) or comma list (default 1); deterministic "

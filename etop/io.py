@@ -147,42 +147,50 @@ def save_instance(instance: Instance, path: str | os.PathLike) -> None:
 
 
 def read_chao(path: str | os.PathLike) -> Instance:
-    """Read a classic Chao TOP file (``n N``, ``m P``, ``tmax T``, then N ``x y score`` lines).
-
-    The first point is the depot and the last the end point; all speeds are 1 and service times
-    0. The instance is named after the file (``p2.2.a``).
-    """
+    """Read a classic Chao TOP file (see :func:`parse_chao`), named after the file
+    (``p2.2.a``)."""
     path = Path(path)
     try:
-        lines = [line.split() for line in path.read_text(encoding="utf-8").splitlines()]
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise EtopError(f"{path}: cannot read ({exc})") from None
+    return parse_chao(text, path.name.removesuffix(".txt"), where=str(path))
+
+
+def parse_chao(text: str, name: str, where: str = "Chao instance") -> Instance:
+    """An instance from the text of a classic Chao TOP file (``n N``, ``m P``, ``tmax T``, then
+    N ``x y score`` lines).
+
+    The first point is the depot and the last the end point; all speeds are 1 and service times
+    0. Raises EtopError naming ``where`` on any flaw.
+    """
+    lines = [line.split() for line in text.splitlines()]
     lines = [line for line in lines if line]
     header: dict[str, float] = {}
     for key in ("n", "m", "tmax"):
         if not lines or len(lines[0]) != 2 or lines[0][0] != key:
-            raise EtopError(f"{path}: expected a line '{key} <value>' in the header")
+            raise EtopError(f"{where}: expected a line '{key} <value>' in the header")
         try:
             header[key] = float(lines.pop(0)[1])
         except ValueError:
-            raise EtopError(f"{path}: the value of {key!r} is not a number") from None
+            raise EtopError(f"{where}: the value of {key!r} is not a number") from None
     count, paths = int(header["n"]), int(header["m"])
     if count < 2 or len(lines) != count:
-        raise EtopError(f"{path}: header says {count} points, found {len(lines)}")
+        raise EtopError(f"{where}: header says {count} points, found {len(lines)}")
     try:
         points = [[float(v) for v in line] for line in lines]
     except ValueError:
-        raise EtopError(f"{path}: a point line holds something that is not a number") from None
+        raise EtopError(f"{where}: a point line holds something that is not a number") from None
     if any(len(p) != 3 or not all(math.isfinite(v) for v in p) for p in points):
-        raise EtopError(f"{path}: every point line must be 'x y score' with finite numbers")
+        raise EtopError(f"{where}: every point line must be 'x y score' with finite numbers")
     inner = points[1:-1]
     try:
-        return Instance(name=path.name.removesuffix(".txt"), depot=points[0][:2],
-                        end=points[-1][:2], x=[p[0] for p in inner], y=[p[1] for p in inner],
+        return Instance(name=name, depot=points[0][:2], end=points[-1][:2],
+                        x=[p[0] for p in inner], y=[p[1] for p in inner],
                         reward=[p[2] for p in inner], service=[0.0] * len(inner),
                         speeds=[1.0] * paths, tmax=header["tmax"])
     except EtopError as exc:
-        raise EtopError(f"{path}: {exc}") from None
+        raise EtopError(f"{where}: {exc}") from None
 
 
 def load_instance(path: str | os.PathLike) -> Instance:

@@ -12,7 +12,8 @@ The **upper bound** UB of an instance is, in this order of preference:
 The gap of a run is ``(UB - reward) / UB`` (0 when UB is 0). A run "reached the optimum" when
 the optimum is proven and its reward equals it. Runs with status ``error`` are counted but
 left out of the reward, time and gap figures. An instance's **scale** is its suite name
-(``medium-tight`` for ``medium-tight-03``); other names form the scale ``other``.
+(``medium-tight`` for ``medium-tight-03``, ``chao-4`` for ``p4.2.a``); other names form the
+scale ``other``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import csv
 import io
 import math
 import os
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,9 +30,9 @@ from typing import Any
 
 from etop.batch import result_key
 from etop.errors import EtopError
-from etop.generator import SUITES, suite_instance
 from etop.instance import Instance
 from etop.result import ERROR, OPTIMAL, Result
+from etop.suites import SUITES, suite_instance, suite_of
 
 #: Rewards closer than this count as equal (rewards are sums of target rewards).
 REWARD_TOLERANCE = 1e-6
@@ -41,13 +41,11 @@ REWARD_TOLERANCE = 1e-6
 #: heuristics in the paper's order, then the other heuristics.
 METHOD_ORDER = ("exact", "mip", "ga", "aco", "pso", "ortools", "greedy")
 
-_SUITE_MEMBER = re.compile(r"^(?P<suite>.+)-(?P<index>\d+)$")
-
 
 def scale_of(instance_name: str) -> str:
-    """The suite an instance name belongs to (``large-tight-03`` -> ``large-tight``)."""
-    match = _SUITE_MEMBER.match(instance_name)
-    return match["suite"] if match and match["suite"] in SUITES else "other"
+    """The suite an instance name belongs to (``large-tight-03`` -> ``large-tight``,
+    ``p4.2.a`` -> ``chao-4``), else ``other``."""
+    return suite_of(instance_name) or "other"
 
 
 @dataclass(frozen=True)

@@ -165,7 +165,7 @@ def _ga_small_gap() -> float:
 
 def test_scale_names_and_empty_input():
     assert [scale_of(n) for n in ("large-tight-03", "small-00", "p4.2.a", "foo-01")] == [
-        "large-tight", "small", "other", "other"]
+        "large-tight", "small", "chao-4", "other"]
     with pytest.raises(EtopError, match="no results"):
         build_report([])
 
