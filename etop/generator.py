@@ -25,6 +25,7 @@ on 3/10 and 6/10 instances.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,18 @@ SPEED_CHOICES = (10.0, 15.0, 30.0)
 SUITE_SEED_BASE = {"small": 1000, "medium": 2000, "large": 3000}
 
 SUITE_SIZE = 10
+
+
+#: Largest sizes :func:`generate` accepts. Generating takes memory linear in K + n, but every
+#: use of an instance (a distance matrix, a solver's travel times) grows as n^2: at 100 000
+#: targets one float64 matrix is already 80 GB, far beyond any method here. The caps turn a
+#: typo such as ``--targets 1000000000`` into an error instead of an allocation the machine
+#: cannot serve, while leaving every size that can be solved or evaluated.
+MAX_TARGETS = 100_000
+MAX_UAVS = 10_000
+#: Coordinates are integers up to M/2; below 1e12 they and their differences stay exact in
+#: float64 and squared distances stay far from overflow.
+MAX_MAP_SIZE = 1e12
 
 
 @dataclass(frozen=True)
@@ -96,27 +109,54 @@ GENERATED_SUITES: dict[str, GeneratedSuite] = {
 }
 
 
+def _count(value: int | None, default: int, what: str, low: int, high: int) -> int:
+    """``value`` (or ``default``) as an int in [low, high]; EtopError otherwise."""
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise EtopError(f"{what} is {value!r}, expected an integer")
+    if not low <= value <= high:
+        raise EtopError(f"{what} is {value}, expected {low} to {high}")
+    return int(value)
+
+
+def _real(value: float | None, what: str) -> float | None:
+    """``value`` as a finite float (None stays None); EtopError otherwise."""
+    if value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise EtopError(f"{what} is {value!r}, expected a number") from None
+    if not math.isfinite(number):
+        raise EtopError(f"{what} is {number}, expected a finite number")
+    return number
+
+
 def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None = None,
              num_targets: int | None = None, map_size: float | None = None,
              tmax: float | None = None, name: str | None = None) -> Instance:
     """One random instance of ``scale`` ("small", "medium", "large"), any field overridable.
 
-    ``tmax`` defaults to ``map_size / 15``. Raises :class:`EtopError` for an unknown scale or
-    invalid sizes.
+    ``tmax`` defaults to ``map_size / 15``. Raises :class:`EtopError`, before anything is
+    allocated, for an unknown scale, a non-integer count, ``num_uavs`` outside 1..MAX_UAVS,
+    ``num_targets`` outside 0..MAX_TARGETS, ``map_size`` not finite or outside
+    2..MAX_MAP_SIZE, or ``tmax`` not finite and > 0.
     """
     check_seed(seed)
     if scale not in SCALES:
         raise EtopError(f"unknown scale {scale!r}; choose one of {', '.join(SCALES)}")
     base = SCALES[scale]
-    K = base.num_uavs if num_uavs is None else int(num_uavs)
-    n = base.num_targets if num_targets is None else int(num_targets)
-    M = base.map_size if map_size is None else float(map_size)
-    if K < 1:
-        raise EtopError(f"num_uavs is {K}, expected >= 1")
-    if n < 0:
-        raise EtopError(f"num_targets is {n}, expected >= 0")
-    if M < 2:
-        raise EtopError(f"map_size is {M:g}, expected >= 2")
+    K = _count(num_uavs, base.num_uavs, "num_uavs", 1, MAX_UAVS)
+    n = _count(num_targets, base.num_targets, "num_targets", 0, MAX_TARGETS)
+    M = _real(map_size, "map_size")
+    M = base.map_size if M is None else M
+    if not 2 <= M <= MAX_MAP_SIZE:
+        raise EtopError(f"map_size is {M:g}, expected 2 to {MAX_MAP_SIZE:g}")
+    T = _real(tmax, "tmax")
+    T = M / 15 if T is None else T
+    if T <= 0:
+        raise EtopError(f"tmax is {T:g}, expected > 0")
     rng = np.random.default_rng(seed)
     speeds = rng.choice(np.array(SPEED_CHOICES), size=K)
     high = int(M)
@@ -125,5 +165,4 @@ def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None
     reward = rng.integers(1, 10, size=n, endpoint=True)
     service = rng.integers(5, 30, size=n, endpoint=True)
     return Instance(name=name or f"{scale}-seed{seed}", depot=(0.0, 0.0), x=x, y=y,
-                    reward=reward, service=service, speeds=speeds,
-                    tmax=M / 15 if tmax is None else tmax)
+                    reward=reward, service=service, speeds=speeds, tmax=T)

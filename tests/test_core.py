@@ -2,6 +2,10 @@
 
 import json
 import math
+import re
+import resource
+import subprocess
+import sys
 from importlib.resources import as_file
 
 import numpy as np
@@ -185,6 +189,51 @@ def test_suites_are_named_and_seeded():
     assert etop.suite_instance("medium-03") == members[3]
     with pytest.raises(EtopError, match="suite 'medium' holds medium-00 .. medium-09"):
         etop.suite_instance("medium-10")
+
+
+@pytest.mark.parametrize("overrides, words", [
+    (dict(map_size=math.nan), "map_size is nan, expected a finite number"),
+    (dict(map_size=math.inf), "map_size is inf, expected a finite number"),
+    (dict(map_size=1e300), "map_size is 1e+300, expected 2 to 1e+12"),
+    (dict(tmax=math.nan), "tmax is nan, expected a finite number"),
+    (dict(tmax=-1.0), "tmax is -1, expected > 0"),
+    (dict(num_targets=100_001), "num_targets is 100001, expected 0 to 100000"),
+    (dict(num_uavs=10_001), "num_uavs is 10001, expected 1 to 10000"),
+    (dict(num_uavs=2.5), "num_uavs is 2.5, expected an integer"),
+])
+def test_generator_refuses_bad_numbers(overrides, words):
+    with pytest.raises(EtopError, match=re.escape(words)):
+        etop.generate("small", 1, **overrides)
+
+
+def test_generator_accepts_its_caps():
+    instance = etop.generate("small", 1, num_uavs=etop.generator.MAX_UAVS, num_targets=0,
+                             map_size=etop.generator.MAX_MAP_SIZE)
+    assert instance.num_uavs == 10_000 and instance.n == 0
+
+
+def _memory_capped() -> None:
+    """Runs in the child: an allocation the size of the bad input fails fast instead of
+    swapping the shared machine."""
+    resource.setrlimit(resource.RLIMIT_AS, (3 * 2**30, 3 * 2**30))
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--map-size", "nan"], "map_size is nan"),
+    (["--map-size", "inf"], "map_size is inf"),
+    (["--tmax", "nan"], "tmax is nan"),
+    (["--tmax", "-5"], "tmax is -5"),
+    (["--targets", "1000000000"], "num_targets is 1000000000, expected 0 to 100000"),
+    (["--uavs", "1000000000"], "num_uavs is 1000000000, expected 1 to 10000"),
+])
+def test_cli_generate_refuses_bad_numbers_in_one_line(argv, words, tmp_path):
+    out = tmp_path / "inst.json"
+    run = subprocess.run([sys.executable, "-m", "etop.cli", "generate", *argv, "-o", str(out)],
+                         capture_output=True, text=True, timeout=120, preexec_fn=_memory_capped)
+    assert (run.returncode, run.stdout) == (2, "")
+    assert run.stderr.startswith("etop: error: ") and run.stderr.count("\n") == 1
+    assert words in run.stderr
+    assert not out.exists()
 
 
 # ---- evaluator -----------------------------------------------------------------------------
