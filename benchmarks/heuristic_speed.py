@@ -4,7 +4,7 @@ Runs each method with its default (paper) parameters on generated small (5x30) a
 (15x90) instances, after a short warm-up run that loads or compiles the numba kernels, and
 reads the time per generation/iteration from the Result history: ``(t_last - t_first) /
 (entries - 1)`` summed over the runs. "original" is the original code's time per iteration
-measured on this machine (REFERENCE.md section 5); "target" is original / 20. The "cpu" column
+measured on this machine (docs/background.md §6); "target" is original / 20. The "cpu" column
 is the process CPU time per iteration over the same runs, a check on how much of the wall time
 other jobs on the shared machine took.
 
@@ -23,7 +23,7 @@ import numpy as np
 
 import etop
 
-#: The original code's ms per generation/iteration (REFERENCE.md section 5).
+#: The original code's ms per generation/iteration (docs/background.md §6).
 ORIGINAL_MS = {("ga", "small"): 5.3, ("ga", "large"): 22.6,
                ("pso", "small"): 4.6, ("pso", "large"): 38.5,
                ("aco", "small"): 190.0, ("aco", "large"): 1570.0}

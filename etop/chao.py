@@ -5,7 +5,7 @@ All 387 instances of sets 1 to 7 live in ``etop/data/top_chao/`` (provenance in 
 ``kim2013_best_known.csv``. An instance is named after its file: ``p<set>.<UAVs>.<letter>``,
 e.g. ``p4.2.a`` (set 4, 2 UAVs). Classic TOP is the special case of the extended problem with
 every speed 1, no service time and a fixed end point every route must reach
-(docs/background.md section 1).
+(docs/background.md §1).
 
 Suites ``chao-1`` .. ``chao-7`` hold one set each, ``chao`` all of them, in the sets' natural
 order (``p4.2.a`` .. ``p4.2.t``, ``p4.3.a`` .. ``p4.4.t``). Files are read when an instance is

@@ -1,6 +1,6 @@
 """The evaluator: the single judge of a plan's reward and feasibility.
 
-Time model (REFERENCE.md section 1): UAV k's route i1, i2, ... takes
+Time model (docs/background.md §1): UAV k's route i1, i2, ... takes
 ``d(0,i1)/s_k + t_i1 + d(i1,i2)/s_k + t_i2 + ...``; no return leg unless the instance has an end
 point, in which case a non-empty route also flies its last leg to it. A route is feasible when
 its time is at most ``tmax + 1e-9 * tmax``. An empty route takes no time.

@@ -1,6 +1,6 @@
 """Seeded random instances with the original benchmark's distributions.
 
-The original benchmark's generator (its evaluate.py; docs/background.md section 3): for map
+The original benchmark's generator (its evaluate.py; docs/background.md §3): for map
 size M, every UAV's speed is drawn uniformly from {10, 15, 30}; each target has integer
 ``x, y = randint(1, M) - M/2`` (the depot is at (0, 0)), reward ``randint(1, 10)`` and service
 time ``randint(5, 30)``, bounds inclusive; ``T_max = M / 15``.

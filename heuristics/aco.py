@@ -12,7 +12,7 @@ group reward so far. Then, per type, ``tau[k] = (1 - V(k)) tau[k] + sum of H ove
 ants flew`` with ``V(k) = base_evaporation + sum_{ants of type k} r_ant /
 (1 + (r_max - r_group)^eta) / groups``. The plan is the best group ever seen.
 
-Departures from the original code (REFERENCE.md section 4), and why:
+Departures from the original code (docs/background.md §5), and why:
 
 * the clock adds each leg (the code added the cumulative path length at every step, which
   over-charged travel and left time unused), so the ants run under etop's time model;

@@ -1,6 +1,6 @@
 """The shared decoder of GA and PSO: target ordering + K-1 cut points -> routes, population-wide.
 
-Encoding (REFERENCE.md section 3). An ordering of the n targets is given as a Lehmer code:
+Encoding (docs/background.md §4). An ordering of the n targets is given as a Lehmer code:
 digit ``i`` (0-based) lies in ``[0, n-1-i]`` and picks, from the targets not yet picked kept in
 increasing id order, the one at that index; missing trailing digits are 0 (the last digit is
 always 0, so GA stores only n-1). The K-1 cut points lie in ``[0, n]``; sorted, they split the

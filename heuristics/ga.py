@@ -10,7 +10,7 @@ to a uniform value of its range; roulette (fitness-proportional) selection over 
 offspring draws the next ``pop_size`` parents. The run stops when the best fitness has not
 improved for ``stall_generations`` generations (or at ``max_generations``, or ``time_limit``).
 
-Departures from the original code (REFERENCE.md section 4), and why:
+Departures from the original code (docs/background.md §5), and why:
 
 * fitness is the decoder's, under etop's time model: the last target's service is charged (the
   code charged each service only before the next leg, so its plans could break T_max);

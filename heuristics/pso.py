@@ -20,7 +20,7 @@ to reproduce those). Each iteration:
    constriction factor is 1 for c1 = c2 = 2, so it is left out), ``x += v``, clamped to
    ``[0, 0.999]``; then personal and global bests are updated.
 
-Departures from the original code (REFERENCE.md section 4), and why:
+Departures from the original code (docs/background.md §5), and why:
 
 * fitness under etop's time model (the decoder), the same judge as every method;
 * the global best is a copy (the code kept a numpy view of a particle's row, so its "gbest"

@@ -1,6 +1,6 @@
 """The paper's vehicle-flow MIP in Pyomo, solved by HiGHS with lazily separated subtour cuts.
 
-Formulation (REFERENCE.md section 1; vertex 0 is the depot, targets are 1..n). Arcs are indexed
+Formulation (docs/background.md §2; vertex 0 is the depot, targets are 1..n). Arcs are indexed
 by a *vehicle group* g: one group per UAV (``speed_classes=False``, the paper's 3-index model
 ``x[i, j, k]``) or one group per speed class (``speed_classes=True``: UAVs of equal speed are
 interchangeable, so their arcs are aggregated and the class size bounds the routes out of the
