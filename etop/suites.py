@@ -74,12 +74,11 @@ def suite_instance(name: str) -> Instance:
     home = suite_of(name)
     if home is not None:
         return SUITES[home].instance(name)
-    message = f"{name!r} is not {NAME_FORMS}"
     near = SUITES.get(name.rpartition("-")[0])
     if near is not None:  # e.g. medium-10: say which members that suite has
         members = near.members()
-        message += f"; suite {near.name!r} holds {members[0]} .. {members[-1]}"
-    raise EtopError(message)
+        raise EtopError(f"suite {near.name!r} holds {members[0]} .. {members[-1]}; no {name!r}")
+    raise EtopError(f"{name!r} is not {NAME_FORMS}")
 
 
 def resolve_instance(text: str) -> Instance:

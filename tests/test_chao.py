@@ -100,13 +100,19 @@ def test_cli_show_reads_a_chao_instance_from_the_package():
     assert f"end point     ({instance.end[0]:g}, {instance.end[1]:g})" in lines
 
 
-@pytest.mark.parametrize("argv", [["show", "p4.2.z"], ["solve", "p4.2", "-m", "greedy"],
-                                  ["batch", "--instances", "chao-9", "-m", "greedy"]])
-def test_cli_names_the_accepted_forms_for_an_unknown_name(argv, capsys):
+@pytest.mark.parametrize("argv, words", [
+    (["show", "p4.2.z"], "'small-03' or 'medium-tight-09', or a Chao TOP instance name such as "
+                         "'p4.2.a'"),
+    (["solve", "p4.2", "-m", "greedy"], "such as 'p4.2.a'"),
+    (["batch", "--instances", "chao-9", "-m", "greedy"],
+     "suite 'chao' holds p1.2.a .. p7.4.t; no 'chao-9'"),
+])
+def test_cli_names_the_accepted_forms_for_an_unknown_name(argv, words, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("etop: error: ")
-    assert "no such file" in err and "'small-03'" in err and "'p4.2.a'" in err
+    name = next(arg for arg in argv if arg.startswith(("p4", "chao")))
+    assert err.count("\n") == 1 and err.startswith(f"etop: error: {name}: no such file, and ")
+    assert words in err
 
 
 def test_report_scale_of_a_chao_instance_is_its_set():
