@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -28,11 +29,13 @@ from etop.io import (
 )
 from etop.plan import Plan
 from etop.result import Result, Status
-from etop.solvers import get_solver, solvers
+from etop.solvers import RESERVED_PARAMS, get_solver, solvers
 from etop.suites import SUITES, resolve_instance, suite
 
 IMAGE_SUFFIXES = (".png", ".pdf", ".svg")
 EXIT_BAD_INPUT = 2
+#: Line width of the ``etop solvers`` listing.
+LISTING_WIDTH = 100
 EXIT_INTERNAL = 3
 
 
@@ -44,13 +47,20 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_params(pairs: Sequence[str]) -> dict[str, str]:
-    """``["key=value", ...]`` to a dict of strings (the solver's Param types convert them)."""
+    """``["key=value", ...]`` to a dict of strings (the solver's Param types convert them).
+
+    The seed and the time limit have their own options: as ``--param`` they would reach the
+    solver twice."""
     params: dict[str, str] = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
+        key = key.strip()
         if not sep or not key:
             raise EtopError(f"--param expects key=value, got {pair!r}")
-        params[key.strip()] = value.strip()
+        if key in RESERVED_PARAMS:
+            raise EtopError(f"--param {pair}: {key} is not a solver parameter; use "
+                            f"--{key.replace('_', '-')}")
+        params[key] = value.strip()
     return params
 
 
@@ -188,12 +198,28 @@ def cmd_solvers(args: argparse.Namespace) -> int:
         except EtopError as exc:
             print(f"{name:10s} (unavailable: {exc})")
             continue
-        params = ", ".join(f"{key}={spec.default!r}" for key, spec in solver.params.items())
         kind = "deterministic" if solver.deterministic else "seeded"
-        print(f"{name:10s} {solver.description} [{kind}]")
-        if params:
-            print(f"{'':10s} params: {params}")
+        print(textwrap.fill(f"{solver.description} [{kind}]", LISTING_WIDTH,
+                            initial_indent=f"{name:10s} ", subsequent_indent=" " * 11))
+        settings = {key: f"{key}={_default_text(solver.defaults[key])}"
+                    for key in solver.params}
+        width = max(map(len, settings.values()), default=0) + 2
+        for key, spec in solver.params.items():
+            accepted = spec.describe(optional=solver.defaults[key] is None)
+            text = f"{spec.help}; {accepted}" if spec.help else accepted
+            print(textwrap.fill(text, LISTING_WIDTH, initial_indent=" " * 4
+                                + settings[key].ljust(width),
+                                subsequent_indent=" " * (4 + width)))
     return 0
+
+
+def _default_text(value: object) -> str:
+    """A default as it is written after ``--param key=`` (``none`` for None)."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return str(value).lower()
+    return "''" if value == "" else str(value)
 
 
 def build_parser() -> argparse.ArgumentParser:

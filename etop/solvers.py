@@ -20,7 +20,7 @@ import math
 import random
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 from importlib import metadata
 from typing import Any
 
@@ -31,31 +31,40 @@ from etop.instance import Instance
 from etop.result import ERROR, FEASIBLE, Result
 
 ENTRY_POINT_GROUP = "etop.solvers"
-_RESERVED = ("seed", "time_limit")
+#: Arguments of every solver call, never solver parameters.
+RESERVED_PARAMS = ("seed", "time_limit")
 
 
 @dataclass(frozen=True)
 class Param:
-    """A typed solver parameter with its default and allowed range or choices."""
+    """A typed solver parameter: its type and its allowed range or choices.
+
+    The default is not part of the spec: it is the default of the solver function's keyword
+    parameter of the same name (see :class:`Solver`), so the two cannot disagree. ``type`` is
+    ``int``, ``float``, ``bool``, ``str`` or ``object`` (any Python value, checked by the
+    solver). Floats must be finite unless ``allow_inf``; NaN is never accepted.
+    """
 
     type: type
-    default: Any
+    _: KW_ONLY
     low: float | None = None
     high: float | None = None
     choices: tuple | None = None
     help: str = ""
+    allow_inf: bool = False
 
-    def parse(self, name: str, value: Any) -> Any:
-        """Convert (from a CLI string too) and check; raises EtopError naming ``name``."""
+    def parse(self, name: str, value: Any, *, optional: bool = False) -> Any:
+        """``value`` (a CLI string too) converted to ``type`` and checked; ``None`` (or the
+        text ``none``) passes only when ``optional``. Raises EtopError naming ``name``."""
+        if optional and (value is None or (isinstance(value, str) and self.type is not str
+                                           and value.strip().lower() == "none")):
+            return None
         if isinstance(value, str) and self.type is not str:
             value = _from_text(name, value, self.type)
-        if value is None and self.default is None:
-            return None
-        if self.type is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, self.type) or (self.type is not bool
-                                                 and isinstance(value, bool)):
-            raise EtopError(f"parameter {name}: expected {self.type.__name__}, got {value!r}")
+        value = self._coerce(name, value)
+        if self.type is float and not (math.isfinite(value)
+                                       or (self.allow_inf and not math.isnan(value))):
+            raise EtopError(f"parameter {name}: {value!r} is not a finite number")
         if self.choices is not None and value not in self.choices:
             raise EtopError(f"parameter {name}: {value!r} is not one of "
                             f"{', '.join(map(str, self.choices))}")
@@ -65,8 +74,48 @@ class Param:
             raise EtopError(f"parameter {name}: {value!r} is above the maximum {self.high:g}")
         return value
 
+    def _coerce(self, name: str, value: Any) -> Any:
+        """``value`` as ``type``: numpy scalars and (for floats) integers convert, bools are
+        only bools."""
+        if self.type is object:
+            return value
+        wrong = EtopError(f"parameter {name}: expected {self.type.__name__}, got {value!r}")
+        if isinstance(value, bool | np.bool_) != (self.type is bool):
+            raise wrong
+        if self.type is bool:
+            return bool(value)
+        if self.type is int and isinstance(value, int | np.integer):
+            return int(value)
+        if self.type is float and isinstance(value, int | float | np.integer | np.floating):
+            try:
+                return float(value)
+            except OverflowError:
+                raise EtopError(f"parameter {name}: {value!r} is not a finite number") from None
+        if not isinstance(value, self.type):
+            raise wrong
+        return value
+
+    def describe(self, *, optional: bool = False) -> str:
+        """The accepted values in a few words, e.g. ``float in [0, 1]``, ``one of A, B`` or
+        ``int >= 1, or none`` (``optional``)."""
+        if self.choices is not None:
+            text = "one of " + ", ".join(map(str, self.choices))
+        else:
+            text = {bool: "true/false", str: "text", object: "a Python value (API only)"}.get(
+                self.type, self.type.__name__)
+            if self.low is not None and self.high is not None:
+                text += f" in [{self.low:g}, {self.high:g}]"
+            elif self.low is not None:
+                text += f" >= {self.low:g}"
+            elif self.high is not None:
+                text += f" <= {self.high:g}"
+        return text + ", or none" if optional and self.type is not object else text
+
 
 def _from_text(name: str, text: str, kind: type) -> Any:
+    if kind is object:
+        raise EtopError(f"parameter {name}: takes a Python value (API only), not the text "
+                        f"{text!r}")
     if kind is bool:
         lowered = text.lower()
         if lowered in ("1", "true", "yes", "on"):
@@ -87,10 +136,14 @@ def check_seed(seed: object) -> None:
         raise EtopError(f"seed must be an integer >= 0, got {seed!r}")
 
 
-def check_time_limit(seconds: float | None, what: str = "time limit") -> None:
+def check_time_limit(seconds: object, what: str = "time limit") -> None:
     """EtopError unless ``seconds`` is None (no limit) or a finite number > 0."""
-    if seconds is not None and not 0 < seconds < math.inf:
-        raise EtopError(f"{what} must be > 0 seconds and finite, got {seconds} "
+    if seconds is None:
+        return
+    if (isinstance(seconds, bool) or not isinstance(seconds, int | float | np.integer
+                                                    | np.floating)
+            or not 0 < seconds < math.inf):
+        raise EtopError(f"{what} must be > 0 seconds and finite, got {seconds!r} "
                         "(leave it out for no limit)")
 
 
@@ -100,6 +153,12 @@ SolverFunction = Callable[..., Result]
 @dataclass(frozen=True)
 class Solver:
     """A named method: ``solver(instance, seed=..., time_limit=..., **params) -> Result``.
+
+    Its parameters are the keyword parameters of ``function`` that have a default (apart from
+    ``seed`` and ``time_limit``); the default is the function's, written once in its signature.
+    ``params`` gives a :class:`Param` spec (type, range, help) for some of them; the others are
+    typed by their default as for a plain function. Construction raises EtopError for a spec
+    that names no such parameter or whose range refuses the function's default.
 
     ``deterministic`` solvers ignore the seed (a batch runs them once per instance).
     ``warm_up``, if given, is called once per process before the first run, outside the run's
@@ -113,15 +172,39 @@ class Solver:
     deterministic: bool = False
     description: str = ""
     warm_up: Callable[[], object] | None = None
+    #: Every parameter's default, read from ``function``'s signature.
+    defaults: Mapping[str, Any] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        defaults = _signature_defaults(self.function)
+        for name in self.params:
+            if name in RESERVED_PARAMS:
+                raise EtopError(f"solver {self.name!r}: {name!r} is not a parameter: every "
+                                "solver takes it as its own argument")
+            if name not in defaults:
+                raise EtopError(f"solver {self.name!r}: parameter {name!r} is not a keyword "
+                                "parameter with a default of its function")
+        specs = {name: self.params.get(name, _param_for(default))
+                 for name, default in defaults.items()}
+        for name, spec in specs.items():
+            spec.parse(name, defaults[name], optional=defaults[name] is None)
+        object.__setattr__(self, "params", specs)
+        object.__setattr__(self, "defaults", defaults)
 
     def validate(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """Defaults filled in, every value parsed and checked; unknown names raise."""
+        for name in RESERVED_PARAMS:
+            if name in params:
+                raise EtopError(f"{name} is not a solver parameter: it is its own argument "
+                                f"of every solver (--{name.replace('_', '-')} on the command "
+                                "line)")
         unknown = sorted(set(params) - set(self.params))
         if unknown:
             known = ", ".join(self.params) or "none"
             raise EtopError(f"solver {self.name!r} has no parameter {unknown[0]!r} "
                             f"(its parameters: {known})")
-        return {name: spec.parse(name, params.get(name, spec.default))
+        return {name: spec.parse(name, params.get(name, self.defaults[name]),
+                                 optional=self.defaults[name] is None)
                 for name, spec in self.params.items()}
 
     def __call__(self, instance: Instance, *, seed: int | None = None,
@@ -204,20 +287,27 @@ def as_solver(name: str, obj: Any, *, params: Mapping[str, Param] | None = None,
     if inspect.isclass(obj) and callable(getattr(obj, "run", None)):
         return original_style(name, obj)
     if callable(obj):
-        inferred = params if params is not None else _params_from_signature(obj)
-        return Solver(name, obj, inferred, deterministic,
+        return Solver(name, obj, params or {}, deterministic,
                       description or (inspect.getdoc(obj) or "").split("\n")[0])
     raise EtopError(f"solver {name!r} is neither a Solver, a function nor a class with run()")
 
 
-def _params_from_signature(function: Callable) -> dict[str, Param]:
-    found = {}
-    for parameter in inspect.signature(function).parameters.values():
-        if parameter.name in _RESERVED or parameter.default is inspect.Parameter.empty:
-            continue
-        default = parameter.default
-        found[parameter.name] = Param(type(default) if default is not None else str, default)
-    return found
+def _signature_defaults(function: Callable) -> dict[str, Any]:
+    """The defaults of ``function``'s parameters that have one, apart from seed and
+    time_limit (``*args`` and ``**kwargs`` are no solver parameters)."""
+    return {parameter.name: parameter.default
+            for parameter in inspect.signature(function).parameters.values()
+            if parameter.name not in RESERVED_PARAMS
+            and parameter.default is not inspect.Parameter.empty
+            and parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)}
+
+
+def _param_for(default: Any) -> Param:
+    """The spec of a parameter known only by its default: typed by it (text when None)."""
+    for kind in (bool, int, float, str):  # bool first: a bool is also an int
+        if isinstance(default, kind):
+            return Param(kind)
+    return Param(str if default is None else object)
 
 
 def original_style(name: str, cls: type) -> Solver:

@@ -177,12 +177,12 @@ def _warm_up() -> None:
 SOLVER = Solver(
     "aco", solve_aco, warm_up=_warm_up,
     params={
-        "groups": Param(int, 200, low=1, help="groups of K ants per iteration (m)"),
-        "iterations": Param(int, 150, low=1, help="number of iterations"),
-        "alpha": Param(float, 1.0, low=0.0, help="pheromone exponent"),
-        "beta": Param(float, 2.0, low=0.0, help="heuristic exponent"),
-        "eta": Param(float, 4.0, low=0.0, help="exponent of the group-reward gap in V(type)"),
-        "base_evaporation": Param(float, 0.2, low=0.0, high=1.0,
+        "groups": Param(int, low=1, help="groups of K ants per iteration (m)"),
+        "iterations": Param(int, low=1, help="number of iterations"),
+        "alpha": Param(float, low=0.0, high=10.0, help="pheromone exponent"),
+        "beta": Param(float, low=0.0, high=10.0, help="heuristic exponent"),
+        "eta": Param(float, low=0.0, high=10.0, help="exponent of the group-reward gap in V(type)"),
+        "base_evaporation": Param(float, low=0.0, high=1.0,
                                   help="evaporation added to V(type) every iteration"),
     },
     description="the paper's ant colony (one ant type and pheromone matrix per UAV)")

@@ -162,13 +162,13 @@ def _warm_up() -> None:
 SOLVER = Solver(
     "ga", solve_ga, warm_up=_warm_up,
     params={
-        "pop_size": Param(int, 50, low=2, help="population size"),
-        "crossover_rate": Param(float, 0.6, low=0.0, high=1.0,
+        "pop_size": Param(int, low=2, help="population size"),
+        "crossover_rate": Param(float, low=0.0, high=1.0,
                                 help="probability that a pair of parents crosses over"),
-        "mutation_rate": Param(float, 0.05, low=0.0, high=1.0,
+        "mutation_rate": Param(float, low=0.0, high=1.0,
                                help="probability that a gene is redrawn"),
-        "stall_generations": Param(int, 500, low=1,
+        "stall_generations": Param(int, low=1,
                                    help="stop after this many generations without improvement"),
-        "max_generations": Param(int, None, low=1, help="hard cap on generations (none: no cap)"),
+        "max_generations": Param(int, low=1, help="hard cap on generations (none: no cap)"),
     },
     description="the paper's genetic algorithm (ordering + cut points, roulette selection)")

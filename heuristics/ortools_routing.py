@@ -169,13 +169,13 @@ SOLVER = Solver(
     "ortools", solve_ortools, deterministic=False,
     description="OR-Tools routing (prize-collecting VRP) with guided local search",
     params={
-        "first_solution": Param(str, "ALL_UNPERFORMED", choices=FIRST_SOLUTION,
+        "first_solution": Param(str, choices=FIRST_SOLUTION,
                                 help="OR-Tools first-solution strategy"),
-        "metaheuristic": Param(str, "GUIDED_LOCAL_SEARCH", choices=METAHEURISTICS,
+        "metaheuristic": Param(str, choices=METAHEURISTICS,
                                help="OR-Tools local-search metaheuristic"),
-        "resolution": Param(int, 10**6, low=100, high=10**12,
+        "resolution": Param(int, low=100, high=10**12,
                             help="integer time ticks per T_max"),
-        "solution_limit": Param(int, 0, low=0,
+        "solution_limit": Param(int, low=0,
                                 help="stop after this many solutions (0: no limit); "
                                      "with it the run is reproducible"),
     })

@@ -412,10 +412,10 @@ SOLVER = Solver(
     "mip", solve_mip, deterministic=True,
     description="the paper's flow MIP (Pyomo + HiGHS) with lazily separated subtour cuts",
     params={
-        "mip_gap": Param(float, 1e-4, low=0.0, high=1.0, help="relative gap of a MIP round"),
-        "threads": Param(int, 1, low=1, high=256, help="solver threads"),
-        "solver": Param(str, "highs", help="Pyomo solver name (contrib.solver API)"),
-        "speed_classes": Param(bool, True, help="aggregate UAVs of equal speed"),
-        "warm_start": Param(object, None, help="a feasible plan to start from (Python only)"),
-        "incumbent_method": Param(str, "", help="registered heuristic giving the warm start"),
+        "mip_gap": Param(float, low=0.0, high=1.0, help="relative gap of a MIP round"),
+        "threads": Param(int, low=1, high=256, help="solver threads"),
+        "solver": Param(str, help="Pyomo solver name (contrib.solver API)"),
+        "speed_classes": Param(bool, help="aggregate UAVs of equal speed"),
+        "warm_start": Param(object, help="a feasible plan to start from"),
+        "incumbent_method": Param(str, help="registered heuristic giving the warm start"),
     })

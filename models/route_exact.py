@@ -323,15 +323,16 @@ SOLVER = Solver(
     "exact", solve_exact, deterministic=True, warm_up=_warm_up,
     description="route-based column generation + reduced-cost enumeration (HiGHS)",
     params={
-        "warm_start": Param(object, None, help="a plan (list of routes) as first incumbent"),
-        "incumbent_method": Param(str, "greedy", help="registered heuristic for the first "
+        "warm_start": Param(object, help="a plan (list of routes) as first incumbent"),
+        "incumbent_method": Param(str, help="registered heuristic for the first "
                                   "incumbent ('none' to skip)"),
-        "max_enumerated_routes": Param(int, 100_000, low=0,
+        "max_enumerated_routes": Param(int, low=0,
                                        help="give up (status time_limit) beyond this many "
                                        "enumerated routes"),
-        "max_labels": Param(int, 2_000_000, low=1000, help="label cap per labelling run"),
-        "beam": Param(int, 200, low=0, help="labels per layer of the heuristic pricing "
+        "max_labels": Param(int, low=1000, help="label cap per labelling run"),
+        "beam": Param(int, low=0, help="labels per layer of the heuristic pricing "
                       "(0: exact pricing only)"),
-        "columns_per_class": Param(int, 40, low=1, help="columns added per class and round"),
-        "search_seconds": Param(float, 3.0, low=0.0, help="time for the route local search"),
+        "columns_per_class": Param(int, low=1, help="columns added per class and round"),
+        "search_seconds": Param(float, low=0.0, high=3600.0,
+                                help="time for the route local search"),
     })

@@ -1,7 +1,12 @@
 """The registry: one call for every method, typed parameters, plug-ins, and the oracle itself."""
 
+import dataclasses
+import inspect
 import itertools
 import math
+import subprocess
+import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -9,6 +14,7 @@ from oracle import brute_force_optimum, random_tiny_instance
 
 import etop
 from etop import EtopError, Param, Result, Solver
+from etop.cli import main
 from etop.result import FEASIBLE
 
 
@@ -20,16 +26,18 @@ def test_builtin_solvers_are_listed_from_entry_points():
 def test_parameters_are_typed_and_validated():
     seen = {}
 
-    def fake(instance, *, seed=None, time_limit=None, size, rate, mode):
+    def fake(instance, *, seed=None, time_limit=None, size=5, rate=0.5, mode="a"):
         seen.update(size=size, rate=rate, mode=mode)
         return Result.from_plan(instance, "fake", None, FEASIBLE)
 
-    solver = Solver("fake", fake, {"size": Param(int, 5, low=1),
-                                   "rate": Param(float, 0.5, low=0, high=1),
-                                   "mode": Param(str, "a", choices=("a", "b"))})
+    solver = Solver("fake", fake, {"size": Param(int, low=1),
+                                   "rate": Param(float, low=0, high=1),
+                                   "mode": Param(str, choices=("a", "b"))})
     instance = etop.generate("small", 0)
     solver(instance, size="7", rate="1", mode="b")
     assert seen == {"size": 7, "rate": 1.0, "mode": "b"}
+    solver(instance)
+    assert seen == {"size": 5, "rate": 0.5, "mode": "a"}
     for bad, words in [({"size": 0}, "below the minimum"), ({"rate": 2.0}, "above"),
                        ({"mode": "c"}, "not one of"), ({"size": "x"}, "not a valid int"),
                        ({"size": True}, "expected int"), ({"other": 1}, "no parameter")]:
@@ -150,3 +158,184 @@ def test_warm_up_runs_once_per_process_before_the_first_run():
     assert events == ["warm-up", "run", "run"]
     for name in ("exact", "ga", "aco", "pso"):
         assert etop.get_solver(name).warm_up is not None, name
+
+
+BUILTIN = ("greedy", "ga", "aco", "pso", "ortools", "mip", "exact")
+
+
+@pytest.mark.parametrize("name", BUILTIN)
+def test_parameter_defaults_are_the_solver_functions_own(name):
+    """One source of defaults: the function's signature; a Param spec carries none."""
+    solver = etop.get_solver(name)
+    signature = inspect.signature(solver.function).parameters
+    expected = {key: p.default for key, p in signature.items()
+                if p.default is not inspect.Parameter.empty and key not in ("seed", "time_limit")}
+    assert dict(solver.defaults) == expected
+    assert set(solver.params) == set(expected)
+    assert solver.validate({}) == expected
+    assert "default" not in {f.name for f in dataclasses.fields(Param)}
+
+
+def test_a_spec_must_name_a_parameter_and_accept_its_default():
+    def run(instance, *, seed=None, time_limit=None, rate: float = 0.5):
+        return Result.from_plan(instance, "spec", None, FEASIBLE)
+
+    with pytest.raises(EtopError, match="'size' is not a keyword parameter"):
+        Solver("spec", run, {"size": Param(int, low=1)})
+    with pytest.raises(EtopError, match="rate: 0.5 is above the maximum 0.25"):
+        Solver("spec", run, {"rate": Param(float, high=0.25)})
+    with pytest.raises(EtopError, match="'seed' is not a parameter"):
+        Solver("spec", run, {"seed": Param(int)})
+    # A parameter without a spec is typed by its default, as for a plain function.
+    assert Solver("spec", run).params["rate"].type is float
+
+
+NAN, INF = math.nan, math.inf
+
+
+@pytest.mark.parametrize(("spec", "value", "words"), [
+    (Param(float), NAN, "not a finite number"),
+    (Param(float), INF, "not a finite number"),
+    (Param(float), -INF, "not a finite number"),
+    (Param(float), "nan", "not a finite number"),
+    (Param(float), "-inf", "not a finite number"),
+    (Param(float), "1e400", "not a finite number"),
+    (Param(float), 10**400, "not a finite number"),
+    (Param(float, low=0.0), np.float64(NAN), "not a finite number"),
+    (Param(float, allow_inf=True), NAN, "not a finite number"),
+    (Param(float, high=1.0), 1.5, "above the maximum 1"),
+    (Param(int, low=1), 0, "below the minimum 1"),
+    (Param(int), 2.0, "expected int"),
+    (Param(int), True, "expected int"),
+    (Param(float), False, "expected float"),
+    (Param(bool), 1, "expected bool"),
+    (Param(int), None, "expected int"),
+    (Param(int), "none", "not a valid int"),
+    (Param(object), "x", "API only"),
+])
+def test_param_parse_refuses(spec, value, words):
+    with pytest.raises(EtopError, match=words):
+        spec.parse("p", value)
+
+
+@pytest.mark.parametrize(("spec", "value", "expected"), [
+    (Param(float, allow_inf=True), "inf", INF),
+    (Param(float), np.float32(0.5), 0.5),
+    (Param(float), 3, 3.0),
+    (Param(int), np.int64(4), 4),
+    (Param(bool), "off", False),
+    (Param(bool), np.bool_(True), True),
+    (Param(str, choices=("a", "b")), "b", "b"),
+])
+def test_param_parse_accepts(spec, value, expected):
+    parsed = spec.parse("p", value)
+    assert parsed == expected and type(parsed) is type(expected)
+
+
+def test_none_is_accepted_only_where_the_default_is_none():
+    pso = etop.get_solver("pso")
+    assert pso.validate({"particles": "none", "iterations": None})["particles"] is None
+    with pytest.raises(EtopError, match="w_start: expected float"):
+        pso.validate({"w_start": None})
+
+
+def test_a_plain_function_gets_the_same_checks():
+    def plugin(instance, *, seed=None, time_limit=None, rate: float = 0.5, rounds: int = 3):
+        return Result.from_plan(instance, "plugin", None, FEASIBLE)
+
+    solver = etop.register("finite-plugin", plugin)
+    instance = etop.generate("small", 0, num_targets=3)
+    for bad, words in [({"rate": NAN}, "rate: nan is not a finite"),
+                       ({"rate": "inf"}, "rate: inf is not a finite"),
+                       ({"rounds": 1.5}, "rounds: expected int")]:
+        with pytest.raises(EtopError, match=words):
+            solver(instance, **bad)
+    assert solver(instance, rate="0.25").params == {"rate": 0.25, "rounds": 3}
+
+
+@pytest.mark.parametrize("limit", ["5", NAN, INF, 0, -1.0, True, [5]])
+def test_a_bad_time_limit_is_an_etop_error(limit):
+    with pytest.raises(EtopError, match="time limit must be > 0 seconds and finite"):
+        etop.solve(etop.generate("small", 0, num_targets=3), "ga", time_limit=limit)
+
+
+def test_seed_and_time_limit_are_no_solver_parameters():
+    for name in ("seed", "time_limit"):
+        with pytest.raises(EtopError, match=f"{name} is not a solver parameter"):
+            etop.get_solver("ga").validate({name: 3})
+
+
+#: Bad ``--param`` values through the real command line: one line, exit 2, the solver never
+#: runs. (The PSO cases that crashed the process are in the subprocess test below.)
+HOSTILE_PARAMS = [
+    ("ga", "mutation_rate=nan", "mutation_rate: nan is not a finite number"),
+    ("ga", "crossover_rate=nan", "crossover_rate: nan is not a finite number"),
+    ("ga", "crossover_rate=inf", "crossover_rate: inf is not a finite number"),
+    ("ga", "pop_size=none", "pop_size: 'none' is not a valid int"),
+    ("ga", "seed=3", "seed is not a solver parameter; use --seed"),
+    ("ga", "time_limit=3", "time_limit is not a solver parameter; use --time-limit"),
+    ("aco", "alpha=nan", "alpha: nan is not a finite number"),
+    ("aco", "eta=nan", "eta: nan is not a finite number"),
+    ("aco", "base_evaporation=nan", "base_evaporation: nan is not a finite number"),
+    ("aco", "beta=inf", "beta: inf is not a finite number"),
+    ("aco", "beta=1e3", "beta: 1000.0 is above the maximum 10"),
+    ("aco", "alpha=50", "alpha: 50.0 is above the maximum 10"),
+    ("exact", "search_seconds=nan", "search_seconds: nan is not a finite number"),
+    ("exact", "search_seconds=inf", "search_seconds: inf is not a finite number"),
+    ("exact", "warm_start=[[1]]", "warm_start: takes a Python value (API only)"),
+    ("mip", "mip_gap=nan", "mip_gap: nan is not a finite number"),
+    ("pso", "init_velocity=nan", "init_velocity: nan is not a finite number"),
+    ("pso", "init_velocity=2", "init_velocity: 2.0 is above the maximum 1"),
+    ("pso", "c2=1e6", "c2: 1000000.0 is above the maximum 10"),
+    ("pso", "w_end=1.5", "w_end: 1.5 is above the maximum 1"),
+]
+
+
+@pytest.mark.parametrize(("method", "param", "words"), HOSTILE_PARAMS)
+def test_bad_params_on_the_command_line_are_one_line_errors(method, param, words, capsys):
+    status = main(["solve", "small-00", "--method", method, "--param", param,
+                   "--time-limit", "1"])
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("etop: error: ") and words in lines[0], err
+
+
+def _etop(*args: str) -> subprocess.CompletedProcess:
+    """The command line in a process of its own: a crash shows as its exit status."""
+    return subprocess.run([sys.executable, "-c", "import sys; from etop.cli import main; "
+                           "sys.exit(main())", *args], capture_output=True, text=True,
+                          cwd=tempfile.gettempdir(), timeout=120)
+
+
+@pytest.mark.parametrize("param", ["w_start=nan", "c1=inf", "w_end=-inf", "c2=nan"])
+def test_pso_non_finite_coefficients_are_refused_not_a_crash(param):
+    result = _etop("solve", "small-00", "--method", "pso", "--param", param)
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    assert result.stderr.splitlines() == [
+        f"etop: error: parameter {param.partition('=')[0]}: "
+        f"{float(param.partition('=')[2])} is not a finite number"]
+
+
+def test_a_batch_refuses_a_non_finite_parameter_before_any_run(tmp_path):
+    result = _etop("batch", "--suite", "small", "--methods", "pso", "--param",
+                   "pso.w_start=nan", "--out", str(tmp_path), "--quiet")
+    assert result.returncode == 2, (result.returncode, result.stderr)
+    assert result.stderr.splitlines() == ["etop: error: parameter w_start: nan is not a "
+                                          "finite number"]
+    assert not (tmp_path / "results.jsonl").exists()
+
+
+def test_solvers_listing_shows_every_parameter_with_its_default_and_range(capsys):
+    assert main(["solvers"]) == 0
+    listing = capsys.readouterr().out
+    flat = " ".join(listing.split())  # long lines wrap
+    for name in BUILTIN:
+        solver = etop.get_solver(name)
+        for key, spec in solver.params.items():
+            optional = solver.defaults[key] is None
+            assert f"{key}=" in listing, (name, key)
+            assert " ".join(spec.describe(optional=optional).split()) in flat, (name, key)
+    assert "w_start=0.9 " in listing and "float in [0, 1]" in listing
+    assert "particles=none " in listing and "int >= 1, or none" in listing
+    assert max(map(len, listing.splitlines())) <= 100
