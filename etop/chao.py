@@ -112,8 +112,10 @@ class ChaoSuite:
 
     def instance(self, member: str) -> Instance:
         """One member by name; EtopError when ``member`` is not in this suite."""
-        if member not in self.members():
-            raise EtopError(f"{member!r} is not an instance of suite {self.name!r}")
+        members = self.members()
+        if member not in members:
+            raise EtopError(f"suite {self.name!r} holds {members[0]} .. {members[-1]}; "
+                            f"no {member!r}")
         return load(member)
 
 

@@ -91,8 +91,8 @@ class GeneratedSuite:
         """One member by name; EtopError when ``member`` is not in this suite."""
         members = self.members()
         if member not in members:
-            raise EtopError(f"suite {self.name!r} has {self.size} instances, {members[0]} to "
-                            f"{members[-1]}; no {member!r}")
+            raise EtopError(f"suite {self.name!r} holds {members[0]} .. {members[-1]}; "
+                            f"no {member!r}")
         index = members.index(member)
         instance = generate(self.scale, self.seed_base + index, name=member)
         if self.tmax_factor != 1.0:

@@ -24,7 +24,10 @@ from etop.io import load_instance
 class Suite(Protocol):
     """What the registry needs of a suite."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """The suite's name, its key in :data:`SUITES`."""
+        ...
 
     def members(self) -> list[str]:
         """The member instance names, in the suite's order."""
@@ -75,9 +78,8 @@ def suite_instance(name: str) -> Instance:
     if home is not None:
         return SUITES[home].instance(name)
     near = SUITES.get(name.rpartition("-")[0])
-    if near is not None:  # e.g. medium-10: say which members that suite has
-        members = near.members()
-        raise EtopError(f"suite {near.name!r} holds {members[0]} .. {members[-1]}; no {name!r}")
+    if near is not None:  # e.g. medium-10: that suite's error says which members it has
+        return near.instance(name)
     raise EtopError(f"{name!r} is not {NAME_FORMS}")
 
 

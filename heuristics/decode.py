@@ -64,15 +64,16 @@ class Tables:
 @njit(cache=True)
 def _lehmer(digits, n, rest, out):
     """Decode one Lehmer code ``digits`` (length m <= n) into ``out`` (n ids); ``rest`` is
-    scratch. A plain shift of the remaining ids measured faster here than a Fenwick tree for n
-    up to ~100; unsigned indices (no negative-index wraparound) and int32 ids make the shift
-    ~1.7x faster."""
+    scratch. A digit outside its range [0, n-1-i] is clamped into it, so that no input can make
+    the kernel read outside ``rest``. A plain shift of the remaining ids measured faster here
+    than a Fenwick tree for n up to ~100; unsigned indices (no negative-index wraparound) and
+    int32 ids make the shift ~1.7x faster."""
     m = digits.shape[0]
     one = uint64(1)
     for i in range(n):
         rest[i] = i + 1
     for i in range(n):
-        j = uint64(digits[i]) if i < m else uint64(0)
+        j = uint64(min(max(digits[i], 0), n - 1 - i)) if i < m else uint64(0)
         out[i] = rest[j]
         end = uint64(n - 1 - i)
         while j < end:
@@ -82,13 +83,16 @@ def _lehmer(digits, n, rest, out):
 
 @njit(cache=True)
 def _fly(order, cuts, dist, speeds, service, reward, end_dist, limit, bounds, kept):
-    """Reward of one ordering split by ``cuts``; fills ``kept`` (route lengths, one a UAV)."""
+    """Reward of one ordering split by ``cuts``; fills ``kept`` (route lengths, one a UAV).
+
+    A cut point outside [0, n] is clamped into it, so that no input can make the kernel read
+    outside ``order``."""
     n = order.shape[0]
     num_uavs = speeds.shape[0]
     # Insertion sort of the cut points into bounds[1:K] (K is small; no allocation).
     bounds[0] = 0
     for c in range(num_uavs - 1):
-        value, slot = cuts[c], c + 1
+        value, slot = min(max(cuts[c], 0), n), c + 1
         while slot > 1 and bounds[slot - 1] > value:
             bounds[slot] = bounds[slot - 1]
             slot -= 1
@@ -116,7 +120,7 @@ def _fly(order, cuts, dist, speeds, service, reward, end_dist, limit, bounds, ke
 def orderings(codes: np.ndarray, n: int) -> np.ndarray:
     """Lehmer codes (P, m) with m <= n -> orderings (P, n) of target ids 1..n.
 
-    Digits must lie in their ranges (digit i in [0, n-1-i]); the caller guarantees it.
+    Digit i belongs in [0, n-1-i]; one outside is clamped into it.
     """
     out = np.empty((codes.shape[0], n), dtype=np.int64)
     rest = np.empty(n, dtype=np.int32)
@@ -170,7 +174,8 @@ def rewards(tables: Tables, codes: np.ndarray, cuts: np.ndarray) -> np.ndarray:
 
 
 def routes(order: np.ndarray, cuts: np.ndarray, kept: np.ndarray) -> list[list[int]]:
-    """One individual's plan from its ordering, cut points and route lengths (see score)."""
-    starts = [0, *sorted(int(c) for c in cuts)]
+    """One individual's plan from its ordering, cut points and route lengths (see score);
+    cut points are clamped into [0, n] as the kernels do."""
+    starts = [0, *sorted(min(max(int(c), 0), len(order)) for c in cuts)]
     return [[int(t) for t in order[start:start + int(length)]]
             for start, length in zip(starts, kept, strict=True)]

@@ -45,24 +45,39 @@ from etop.solvers import Param, Solver
 
 
 @njit(cache=True)
+def _clamp(value):
+    """``value`` clamped to the position range [0, 0.999]; NaN gives 0.
+
+    Every coordinate goes through it before it is floored to an index: a NaN (from an
+    overflowing velocity) floored to an int is an arbitrary integer, an out-of-bounds read.
+    """
+    if value > 0.999:
+        return 0.999
+    if value > 0.0:
+        return value
+    return 0.0  # negative, or NaN (every comparison with NaN is false)
+
+
+@njit(cache=True)
 def _encode(x, n):
     """Positions (P, n+K-1) -> Lehmer digits ``floor(x_i (n-i))`` and cut points
-    ``floor(x (n+1))``."""
+    ``floor(x (n+1))``, each coordinate first clamped by :func:`_clamp`."""
     size, dim = x.shape
     codes = np.empty((size, n), dtype=np.int64)
     cuts = np.empty((size, dim - n), dtype=np.int64)
     for p in range(size):
         for i in range(n):
-            codes[p, i] = int(x[p, i] * (n - i))
+            codes[p, i] = int(_clamp(x[p, i]) * (n - i))
         for i in range(n, dim):
-            cuts[p, i - n] = int(x[p, i] * (n + 1))
+            cuts[p, i - n] = int(_clamp(x[p, i]) * (n + 1))
     return codes, cuts
 
 
 @njit(cache=True)
 def _move(x, v, pbest, guide, w, cognitive, social):
     """In place: ``v = w v + cognitive (pbest - x) + social (guide - x)``, ``x += v`` clamped
-    to [0, 0.999]. ``guide`` has one row per particle, or one row shared by all."""
+    to [0, 0.999] by :func:`_clamp`. ``guide`` has one row per particle, or one row shared by
+    all."""
     size, dim = x.shape
     shared = guide.shape[0] == 1
     for p in range(size):
@@ -72,7 +87,7 @@ def _move(x, v, pbest, guide, w, cognitive, social):
             speed = (w * v[p, i] + cognitive * (pbest[p, i] - here)
                      + social * (guide[g, i] - here))
             v[p, i] = speed
-            x[p, i] = min(max(here + speed, 0.0), 0.999)
+            x[p, i] = _clamp(here + speed)
 
 
 def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float | None = None,

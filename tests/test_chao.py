@@ -53,7 +53,8 @@ def test_best_known_values_are_those_of_the_csv():
     (lambda: chao.best_known("p4.2"), "such as 'p4.2.a'"),
     (lambda: chao.names(8), "the sets are 1 to 7"),
     (lambda: etop.suite("chao-8"), "unknown suite 'chao-8'"),
-    (lambda: etop.SUITES["chao-2"].instance("p4.2.a"), "not an instance of suite 'chao-2'"),
+    (lambda: etop.SUITES["chao-2"].instance("p4.2.a"),
+     "suite 'chao-2' holds p2.2.a .. p2.4.k; no 'p4.2.a'"),
 ])
 def test_unknown_names_are_one_line_errors(call, words):
     with pytest.raises(EtopError, match=words) as caught:

@@ -1,6 +1,10 @@
 """GA, ACO and PSO: feasibility and optimality bounds on random instances, reproducibility,
 parameter validation, the shared decoder against a per-route recomputation, histories."""
 
+import subprocess
+import sys
+import tempfile
+
 import numpy as np
 import pytest
 from oracle import brute_force_optimum, random_tiny_instance
@@ -199,3 +203,56 @@ def test_ga_mutation_hits_each_gene_with_the_given_rate():
     assert abs(mutated[:, 0].mean() - rate) < 0.03 and abs(mutated[:, -1].mean() - rate) < 0.03
     assert np.array_equal(changed, mutated.any(axis=1))
     assert cursor == pop_size // 2 + 1 + 2 * mutated.sum()  # pair draws, first gap, 2 a hit
+
+
+#: Run in a process of its own: on an out-of-bounds read a kernel may crash the interpreter.
+KERNEL_ABUSE = """
+import numpy as np
+import etop
+from etop.heuristics import decode
+from etop.heuristics.pso import _encode, _move, solve_pso
+
+nan, inf = np.nan, np.inf
+instance = etop.generate("small", 0, num_targets=7, num_uavs=3)
+n, K = instance.n, instance.num_uavs
+tables = decode.Tables.of(instance)
+
+x = np.array([[nan, inf, -inf, -1.0, 2.0, 0.5, 1e300, nan, -inf]])
+codes, cuts = _encode(x, n)
+assert np.all((0 <= codes) & (codes <= n - 1 - np.arange(n))), codes
+assert np.all((0 <= cuts) & (cuts <= n)), cuts
+
+v = np.array([[nan, inf, -inf, 1e308, -1e308, 0.0, 1.0, nan, 5.0]])
+_move(x, v, x.copy(), np.full((1, x.shape[1]), nan), inf, nan, 1e308)
+assert np.all((0.0 <= x) & (x <= 0.999)), x
+
+wild = np.array([[10**15, -10**15, 3, -1, 99, 0, 7], [-5, 10**12, -10**12, 2, 0, 0, 0]])
+wild_cuts = np.array([[-10**15, 10**15], [n + 1, -1]])
+tame = np.minimum(np.maximum(wild, 0), n - 1 - np.arange(n))
+tame_cuts = np.clip(wild_cuts, 0, n)
+assert np.array_equal(decode.orderings(wild, n), decode.orderings(tame, n))
+assert np.array_equal(decode.rewards(tables, wild, wild_cuts),
+                      decode.rewards(tables, tame, tame_cuts))
+orders = decode.orderings(tame, n)
+wild_score, tame_score = decode.score(tables, orders, wild_cuts), decode.score(tables, orders,
+                                                                               tame_cuts)
+assert all(np.array_equal(a, b) for a, b in zip(wild_score, tame_score))
+for p in range(2):
+    assert (decode.routes(orders[p], wild_cuts[p], tame_score[1][p])
+            == decode.routes(orders[p], tame_cuts[p], tame_score[1][p]))
+
+# The solver function itself, called without the registry's checks.
+for bad in ({"w_start": nan}, {"c1": inf}, {"c2": nan, "w_end": inf}, {"w_start": 1e300}):
+    result = solve_pso(instance, seed=0, iterations=30, **bad)
+    assert etop.evaluate(instance, result.routes).feasible, (bad, result.routes)
+print("kernels held")
+"""
+
+
+def test_kernels_never_index_out_of_bounds_whatever_numbers_reach_them():
+    """NaN, infinite or out-of-range numbers reaching the compiled PSO and decoding kernels
+    are clamped into range (a NaN position floored to an index used to crash the process)."""
+    result = subprocess.run([sys.executable, "-c", KERNEL_ABUSE], capture_output=True,
+                            text=True, cwd=tempfile.gettempdir(), timeout=300)
+    assert result.returncode == 0 and "kernels held" in result.stdout, (
+        result.returncode, result.stderr[-2000:])
