@@ -46,6 +46,28 @@ def test_plans_are_feasible_and_never_beat_the_optimum(method):
         assert result.history[-1][1] == pytest.approx(result.reward)
 
 
+#: Share of the brute-force optimum (summed over the tiny instances) that each method reaches
+#: with the paper's parameters: GA and PSO find every optimum; the paper's ants stop at the
+#: first target they pick that does not fit, so ACO misses a few.
+OPTIMUM_SHARE = {"ga": 1.0, "aco": 0.9, "pso": 1.0}
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_the_papers_parameters_reach_the_optimum_on_tiny_instances(method):
+    instances = tiny_instances(25, seed=11)
+    optima = [brute_force_optimum(instance)[0] for instance in instances]
+    results = [etop.solve(instance, method, seed=index)
+               for index, instance in enumerate(instances)]
+    rewards = [result.reward for result in results]
+    assert sum(rewards) >= OPTIMUM_SHARE[method] * sum(optima) - 1e-9, (rewards, optima)
+    if OPTIMUM_SHARE[method] == 1.0:
+        assert rewards == pytest.approx(optima)
+    for instance, result in zip(instances, results, strict=True):
+        best = [reward for _, reward in result.history]
+        assert best == sorted(best)
+        assert best[-1] == pytest.approx(evaluate(instance, result.routes).reward)
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_plans_are_feasible_with_an_end_point_and_on_generated_instances(method):
     cases = [with_end_point(i) for i in tiny_instances(8, seed=5)]
@@ -54,8 +76,11 @@ def test_plans_are_feasible_with_an_end_point_and_on_generated_instances(method)
     cases.append(etop.generate("small", 8, num_uavs=1, num_targets=7))
     for index, instance in enumerate(cases):
         result = etop.solve(instance, method, seed=index, **BUDGETS[method])
-        assert evaluate(instance, result.routes).feasible, (instance, result.routes)
+        evaluation = evaluate(instance, result.routes)
+        assert evaluation.feasible, (instance, result.routes)
         assert result.status == "feasible"
+        if instance.n:
+            assert result.history[-1][1] == pytest.approx(evaluation.reward) == result.reward
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -84,6 +109,7 @@ def test_history_is_one_entry_per_iteration_and_non_decreasing(method):
     assert history.shape == (expected, 2)
     assert np.all(np.diff(history[:, 0]) >= 0)
     assert np.all(np.diff(history[:, 1]) >= 0)
+    assert history[-1, 1] == evaluate(instance, result.routes).reward == result.reward > 0
 
 
 def test_ga_stops_after_the_stall_limit():

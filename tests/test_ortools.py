@@ -15,16 +15,18 @@ from etop.result import FEASIBLE
 @pytest.mark.parametrize("scale", ["small", "medium", "large"])
 def test_generated_instances_get_feasible_plans(scale):
     instance = etop.generate(scale, seed=41)
-    result = etop.solve(instance, "ortools", time_limit=0.5)
+    # A solution limit, not a clock, ends the search: the same plan on a loaded machine.
+    result = etop.solve(instance, "ortools", time_limit=30, solution_limit=300)
     assert result.status == FEASIBLE, result.message
     assert evaluate(instance, result.plan).feasible
-    assert result.reward > 0
+    assert result.reward >= etop.solve(instance, "greedy").reward
     rewards = [reward for _, reward in result.history]
-    assert rewards == sorted(rewards) and rewards[-1] == result.reward
+    assert rewards == sorted(rewards)
+    assert rewards[-1] == result.reward == evaluate(instance, result.plan).reward
 
 
 @pytest.mark.parametrize("seed", range(40))
-def test_tiny_instances_never_beat_the_oracle(seed):
+def test_tiny_instances_reach_the_oracle_optimum(seed):
     rng = np.random.default_rng(seed)
     instance = random_tiny_instance(rng)
     if seed % 4 == 0:
@@ -32,11 +34,13 @@ def test_tiny_instances_never_beat_the_oracle(seed):
         instance = instance.replace(end=end, tmax=1.5 * instance.tmax)
     elif seed % 4 == 1:
         instance = instance.replace(reward=instance.reward * 0.37)
-    result = etop.solve(instance, "ortools", time_limit=0.05)
+    # The optimum is found within some 0.06 s (the slowest of these 40); 0.25 s leaves room
+    # for a loaded machine.
+    result = etop.solve(instance, "ortools", time_limit=0.25)
     optimum, _ = brute_force_optimum(instance)
     assert result.status == FEASIBLE, result.message
     assert evaluate(instance, result.plan).feasible
-    assert result.reward <= optimum + 1e-9
+    assert result.reward == pytest.approx(optimum)
 
 
 @pytest.mark.parametrize("strategy", ["PATH_CHEAPEST_ARC", "PARALLEL_CHEAPEST_INSERTION",
