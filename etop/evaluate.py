@@ -67,9 +67,9 @@ def route_time(instance: Instance, uav: int, route: list[int] | tuple[int, ...])
     """Time UAV ``uav`` needs for ``route`` (valid target ids), in tmax units."""
     if not route:
         return 0.0
-    travel = instance.travel_time[uav]
     path = [0, *route] + ([instance.n + 1] if instance.end is not None else [])
-    legs = travel[path[:-1], path[1:]].sum()
+    # Legs on demand (dist / speed, leg by leg): no (V, V) matrix per UAV is needed.
+    legs = (instance.dist[path[:-1], path[1:]] / instance.speeds[uav]).sum()
     return float(legs + instance.service[np.asarray(route) - 1].sum())
 
 

@@ -16,6 +16,9 @@ import numpy as np
 
 from etop.errors import EtopError
 
+#: Vertex pairs per block of rows when :attr:`Instance.dist` is built.
+_DIST_BLOCK_ENTRIES = 1 << 21
+
 
 def _frozen(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     try:
@@ -149,18 +152,55 @@ class Instance:
 
     @cached_property
     def dist(self) -> np.ndarray:
-        """Euclidean distances between vertices, float64, indexed by vertex id."""
-        diff = self.points[:, None, :] - self.points[None, :, :]
-        dist = np.sqrt((diff**2).sum(axis=2))
+        """Euclidean distances between vertices, float64 (V, V), indexed by vertex id.
+
+        Filled a block of rows at a time, so building it needs little memory beyond the
+        matrix itself (for n = 5000 that is 200 MB; (V, V) difference arrays would add as
+        much again, each).
+        """
+        x, y = self.points[:, 0], self.points[:, 1]
+        size = x.size
+        dist = np.empty((size, size))
+        rows = max(1, _DIST_BLOCK_ENTRIES // max(size, 1))
+        for first in range(0, size, rows):
+            dx = x[first:first + rows, None] - x[None, :]
+            dy = y[first:first + rows, None] - y[None, :]
+            dist[first:first + rows] = np.sqrt(dx * dx + dy * dy)
         dist.setflags(write=False)
         return dist
 
     @cached_property
-    def travel_time(self) -> np.ndarray:
-        """Leg flight times, shape (K, V, V): ``dist / speeds[k]``."""
-        times = self.dist[None, :, :] / self.speeds[:, None, None]
+    def uav_class(self) -> np.ndarray:
+        """Speed-class index of every UAV, shape (K,), into :meth:`speed_classes` order."""
+        classes = np.empty(self.num_uavs, dtype=np.int64)
+        for c, (_, uavs) in enumerate(self.speed_classes()):
+            classes[uavs] = c
+        classes.setflags(write=False)
+        return classes
+
+    @cached_property
+    def class_speeds(self) -> np.ndarray:
+        """Speed of every speed class, shape (C,), in :meth:`speed_classes` order."""
+        speeds = np.array([speed for speed, _ in self.speed_classes()])
+        speeds.setflags(write=False)
+        return speeds
+
+    @cached_property
+    def class_travel_time(self) -> np.ndarray:
+        """Leg flight times per speed class, shape (C, V, V): ``dist / class_speeds[c]``.
+
+        UAV k flies ``class_travel_time[uav_class[k]]``. Travel times depend only on the
+        speed, so this holds C matrices, not K (the paper's generator has at most 3 speeds);
+        still, on thousands of targets prefer computing legs as ``dist[i, j] / speeds[k]``
+        on demand (the same numbers) over building it.
+        """
+        times = self.dist[None, :, :] / self.class_speeds[:, None, None]
         times.setflags(write=False)
         return times
+
+    def leg_times(self, uav: int) -> np.ndarray:
+        """UAV ``uav``'s (V, V) leg flight times: a view of :attr:`class_travel_time`."""
+        return self.class_travel_time[self.uav_class[uav]]
 
     @cached_property
     def service_with_depot(self) -> np.ndarray:
@@ -179,9 +219,10 @@ class Instance:
     @cached_property
     def reachable(self) -> np.ndarray:
         """Bool array (K, n): UAV k can serve target i+1 alone within tmax."""
-        times = self.travel_time[:, 0, 1 : self.n + 1] + self.service[None, :]
+        speeds = self.speeds[:, None]
+        times = self.dist[None, 0, 1 : self.n + 1] / speeds + self.service[None, :]
         if self.end is not None:
-            times = times + self.travel_time[:, 1 : self.n + 1, self.n + 1]
+            times = times + self.dist[None, 1 : self.n + 1, self.n + 1] / speeds
         mask = times <= self.tmax + self.tolerance
         mask.setflags(write=False)
         return mask

@@ -84,7 +84,7 @@ class _Problem:
         for c, (_, uavs) in enumerate(self.classes):
             self.class_of[uavs] = c
             k = uavs[0]
-            travel = instance.travel_time[k]
+            travel = instance.leg_times(k)
             end_leg = travel[: n + 1, n + 1] if instance.end is not None else np.zeros(n + 1)
             reachable = np.concatenate([[False], instance.reachable[k]])
             self.pricers.append(ClassPricer(travel, instance.service_with_depot, reachable,

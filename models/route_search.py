@@ -258,7 +258,9 @@ def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, secon
         lengths[k] = len(route)
     end = n + 1 if instance.end is not None else -1
     reward = np.ascontiguousarray(instance.reward_with_depot[: n + 1])
-    args = (np.ascontiguousarray(instance.travel_time), np.ascontiguousarray(
+    # The kernels index leg times by UAV: (K, V, V), small for the <= 128 targets solved here.
+    travel = instance.class_travel_time[instance.uav_class]
+    args = (np.ascontiguousarray(travel), np.ascontiguousarray(
         instance.service_with_depot), reward, np.ascontiguousarray(instance.dist))
     limit = instance.tmax + instance.tolerance
     deadline = time.perf_counter() + seconds

@@ -100,7 +100,7 @@ def test_instance_is_immutable_and_matrices_are_consistent():
     assert instance.dist.shape == (31, 31)
     np.testing.assert_allclose(instance.dist, instance.dist.T)
     for k in range(instance.num_uavs):
-        np.testing.assert_allclose(instance.travel_time[k], instance.dist / instance.speeds[k])
+        np.testing.assert_allclose(instance.leg_times(k), instance.dist / instance.speeds[k])
     classes = instance.speed_classes()
     assert sorted(k for _, ks in classes for k in ks) == list(range(5))
 

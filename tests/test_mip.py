@@ -111,8 +111,9 @@ def test_preprocessing_drops_unreachable_targets_and_arcs():
         assert group.targets == [i + 1 for i in np.flatnonzero(instance.reachable[g])]
         for i, j in group.arcs:
             if i and j:
-                time = (instance.travel_time[g, 0, i] + instance.service[i - 1]
-                        + instance.travel_time[g, i, j] + instance.service[j - 1])
+                travel = instance.leg_times(g)
+                time = (travel[0, i] + instance.service[i - 1]
+                        + travel[i, j] + instance.service[j - 1])
                 assert time <= instance.tmax + instance.tolerance
     classes = build_flow_model(instance, speed_classes=True)
     assert len(classes.groups) == len(instance.speed_classes())

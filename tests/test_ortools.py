@@ -64,9 +64,10 @@ def test_integer_scaling_never_undercounts_time():
     ticks, capacity = time_ticks(instance, 10**6)
     scale = 10**6 / instance.tmax
     n = instance.n
-    exact = instance.travel_time[:, 1:n + 1, 1:n + 1] + instance.service[None, None, :]
+    travel = instance.dist[None] / instance.speeds[:, None, None]
+    exact = travel[:, 1:n + 1, 1:n + 1] + instance.service[None, None, :]
     assert np.all(ticks[:, 1:n + 1, 1:n + 1] >= exact * scale)
-    assert np.all(ticks[:, 0, 1:n + 1] >= (instance.travel_time[:, 0, 1:n + 1]
+    assert np.all(ticks[:, 0, 1:n + 1] >= (travel[:, 0, 1:n + 1]
                                            + instance.service[None, :]) * scale)
     assert capacity <= instance.tmax * scale
 
