@@ -24,6 +24,9 @@ rebuild a plan).
 
 from __future__ import annotations
 
+import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,7 +57,8 @@ class Tables:
         n = instance.n
         end_dist = (instance.dist[: n + 1, n + 1] if instance.end is not None
                     else np.zeros(n + 1))
-        return cls(dist=np.array(instance.dist[: n + 1, : n + 1]),
+        # Without an end point this is the instance's own matrix, not a copy (200 MB at n=5000).
+        return cls(dist=np.ascontiguousarray(instance.dist[: n + 1, : n + 1]),
                    speeds=np.array(instance.speeds),
                    service=np.array(instance.service_with_depot[: n + 1]),
                    reward=np.array(instance.reward_with_depot[: n + 1]),
@@ -171,6 +175,30 @@ def rewards(tables: Tables, codes: np.ndarray, cuts: np.ndarray) -> np.ndarray:
     numbers as ``score(tables, orderings(codes, n), cuts)[0]``, without the orderings)."""
     return _rewards(codes, cuts.reshape(codes.shape[0], -1), tables.dist, tables.speeds,
                     tables.service, tables.reward, tables.end_dist, tables.limit)
+
+
+#: Decoding work (about n^2 / 2 steps a row, the Lehmer shift) of one chunk of rows between
+#: two looks at the clock: some 10 ms.
+CHUNK_WORK = 20_000_000
+
+
+def in_chunks(score: Callable[[slice], np.ndarray], rows: int, n: int,
+              deadline: float = math.inf) -> np.ndarray:
+    """``score(rows_slice)`` over consecutive slices covering ``rows`` rows, concatenated.
+
+    With a ``deadline`` (a ``time.perf_counter()`` value) the clock is checked between
+    chunks of about :data:`CHUNK_WORK` decoding steps: rows not reached in time get
+    ``-inf``; the first chunk is always scored, so at least one row has a real value.
+    """
+    if deadline == math.inf:
+        return score(slice(0, rows))
+    out = np.full(rows, -np.inf)
+    step = max(1, CHUNK_WORK // max(1, n * n // 2 + n))
+    for first in range(0, rows, step):
+        if first and time.perf_counter() >= deadline:
+            break
+        out[first:first + step] = score(slice(first, first + step))
+    return out
 
 
 def routes(order: np.ndarray, cuts: np.ndarray, kept: np.ndarray) -> list[list[int]]:

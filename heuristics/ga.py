@@ -23,6 +23,7 @@ Departures from the original code (docs/background.md §5), and why:
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -51,7 +52,8 @@ def _breed(uniforms, cursor, previous, previous_fit, pop_size, select, highs, nu
     ``cursor`` on: passing the Generator itself to numba costs more than the generation.
 
     With ``select``, the ``pop_size`` parents are first drawn from ``previous`` by roulette on
-    ``previous_fit`` (the first row whose running sum reaches the draw; row 0 if all are 0);
+    ``previous_fit`` (the first row whose running sum reaches the draw; row 0 if all are 0;
+    a fitness that is not a positive number weighs 0);
     otherwise ``previous`` is the parent population. Crossover draws, for each pair in order,
     one uniform and, if it crosses, x1 then x2; mutation then walks the rows' genes in order and
     redraws each with probability ``mutation_rate``.
@@ -61,9 +63,13 @@ def _breed(uniforms, cursor, previous, previous_fit, pop_size, select, highs, nu
     trial = np.empty((pop_size + 2 * pairs, length), dtype=np.int64)
     fitness = np.zeros(pop_size + 2 * pairs)
     if select:
-        wheel = np.cumsum(previous_fit)
+        # Only positive finite fitness weighs on the wheel and the pick is clamped to a row,
+        # so no fitness value (NaN, -inf) can make it read outside ``previous``.
+        usable = np.isfinite(previous_fit) & (previous_fit > 0.0)
+        wheel = np.cumsum(np.where(usable, previous_fit, 0.0))
+        last = previous.shape[0] - 1
         for row in range(pop_size):
-            chosen = np.searchsorted(wheel, uniforms[cursor] * wheel[-1])
+            chosen = min(np.searchsorted(wheel, uniforms[cursor] * wheel[-1]), last)
             cursor += 1
             trial[row] = previous[chosen]
             fitness[row] = previous_fit[chosen]
@@ -110,6 +116,7 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
              stall_generations: int = 500, max_generations: int | None = None) -> Result:
     """Run the GA; ``time_limit`` in seconds; history holds one ``[seconds, best]`` a generation."""
     start = time.perf_counter()
+    deadline = math.inf if time_limit is None else start + time_limit
     rng = np.random.default_rng(seed)
     tables = decode.Tables.of(instance)
     n, K = instance.n, instance.num_uavs
@@ -118,17 +125,23 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
     highs = np.concatenate([np.full(num_cuts, n), n - 1 - np.arange(max(n - 1, 0))])
 
     def fitness(genes: np.ndarray) -> np.ndarray:
-        return decode.rewards(tables, genes[:, num_cuts:], genes[:, :num_cuts])
+        # Scored in chunks with the clock checked in between: on thousands of targets one
+        # population takes seconds. Rows the deadline cut off score -inf, never a best.
+        return decode.in_chunks(lambda rows: decode.rewards(
+            tables, genes[rows, num_cuts:], genes[rows, :num_cuts]), genes.shape[0], n, deadline)
 
     trial = rng.integers(0, highs + 1, size=(pop_size, highs.size))
     need = _draws_needed(pop_size, highs.size)
     uniforms, cursor = rng.random(0), 0
     trial_fit = fitness(trial)
-    best_fit, best_genes = -1.0, trial[0]
+    best_fit, best_genes = -1.0, trial[int(np.argmax(trial_fit))]
     history: list[list[float]] = []
     stall = generations = 0
     status = FEASIBLE
     while stall < stall_generations and (max_generations is None or generations < max_generations):
+        if time.perf_counter() >= deadline:
+            status = TIME_LIMIT
+            break
         if uniforms.size - cursor < need:
             uniforms, cursor = rng.random(max(16 * need, 1 << 16)), 0
         trial, trial_fit, changed, cursor = _breed(
@@ -143,9 +156,6 @@ def solve_ga(instance: Instance, *, seed: int | None = None, time_limit: float |
         else:
             stall += 1
         history.append([time.perf_counter() - start, best_fit])
-        if time_limit is not None and time.perf_counter() - start >= time_limit:
-            status = TIME_LIMIT
-            break
     orders = decode.orderings(best_genes[None, num_cuts:], n)
     _, kept = decode.score(tables, orders, best_genes[None, :num_cuts])
     plan = decode.routes(orders[0], best_genes[:num_cuts], kept[0])

@@ -32,6 +32,7 @@ Departures from the original code (docs/background.md §5), and why:
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -101,6 +102,7 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
     ``particles`` and ``iterations`` default to the paper's ``2(n+K-1)`` and ``40(n+K-1)``.
     """
     start = time.perf_counter()
+    deadline = math.inf if time_limit is None else start + time_limit
     rng = np.random.default_rng(seed)
     tables = decode.Tables.of(instance)
     n, K = instance.n, instance.num_uavs
@@ -109,15 +111,31 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
     rounds = 40 * dim if iterations is None else iterations
 
     def fitness(x: np.ndarray) -> np.ndarray:
-        return decode.rewards(tables, *_encode(x, n))
+        # Encoded and scored in chunks with the clock checked in between: the paper's swarm
+        # on thousands of targets takes far longer than a second to score. Particles the
+        # deadline cut off score -inf, so they never become a best.
+        return decode.in_chunks(lambda rows: decode.rewards(tables, *_encode(x[rows], n)),
+                                x.shape[0], n, deadline)
 
-    x = rng.random((swarm, dim))
+    x = np.empty((swarm, dim))
+
+    def draw_and_score(rows: slice) -> np.ndarray:
+        block = x[rows]
+        block[:] = rng.random(block.shape)
+        return decode.rewards(tables, *_encode(block, n))
+
+    # Drawn and scored a chunk of particles at a time (the same numbers as one draw), the
+    # clock checked in between: on thousands of targets this alone can outlast a short limit.
+    current = decode.in_chunks(draw_and_score, swarm, n, deadline)
+    if time.perf_counter() >= deadline:
+        # No time left to search (nor to build its three more swarm-sized arrays).
+        return _result(instance, tables, x[int(np.argmax(current))], TIME_LIMIT, start, [],
+                       swarm)
     v = rng.uniform(0.0, init_velocity, size=(swarm, dim))
-    current = fitness(x)
     pbest, pbest_fit = x.copy(), current.copy()
     top = int(np.argmax(pbest_fit))
     gbest, gbest_fit = pbest[top].copy(), float(pbest_fit[top])
-    guide = np.zeros_like(x)
+    guide = np.zeros(x.shape)
     offsets = np.array([0])
     particle = np.arange(swarm)
     replaced = int(mutation_share * dim)
@@ -133,6 +151,9 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
             gbest, gbest_fit = pbest[top].copy(), float(pbest_fit[top])
 
     for t in range(rounds):
+        if time.perf_counter() >= deadline:
+            status = TIME_LIMIT
+            break
         w = (w_start - w_end) * (rounds - t) / rounds + w_end
         if rng.random() < mutation_prob:
             mutants = np.flatnonzero(rng.random(swarm) < mutation_particles)
@@ -161,11 +182,14 @@ def solve_pso(instance: Instance, *, seed: int | None = None, time_limit: float 
         current = fitness(x)
         update_bests()
         history.append([time.perf_counter() - start, gbest_fit])
-        if time_limit is not None and time.perf_counter() - start >= time_limit:
-            status = TIME_LIMIT
-            break
-    codes, cuts = _encode(gbest[None, :], n)
-    orders = decode.orderings(codes, n)
+    return _result(instance, tables, gbest, status, start, history, swarm)
+
+
+def _result(instance: Instance, tables: decode.Tables, position: np.ndarray, status: str,
+            start: float, history: list[list[float]], swarm: int) -> Result:
+    """The run's Result: the plan the particle ``position`` decodes to."""
+    codes, cuts = _encode(position[None, :], instance.n)
+    orders = decode.orderings(codes, instance.n)
     _, kept = decode.score(tables, orders, cuts)
     plan = decode.routes(orders[0], cuts[0], kept[0])
     return Result.from_plan(instance, "pso", plan, status, history=history,

@@ -202,7 +202,7 @@ def test_aco_heuristic_is_the_papers_formula_and_stays_finite():
     k, i, j = 2, 4, 7
     expected = (instance.speeds[k] * instance.reward[j - 1]
                 / (instance.dist[i, j] * instance.service[j - 1]))
-    assert h[k, i, j] == pytest.approx(expected)
+    assert h[instance.uav_class[k], i, j] == pytest.approx(expected)
     assert np.all(h[:, :, 0] == 0)
     # Co-located targets on the depot with no service time: d = t = 0 everywhere.
     degenerate = instance.replace(service=np.zeros(instance.n), x=np.zeros(instance.n),
@@ -236,6 +236,7 @@ KERNEL_ABUSE = """
 import numpy as np
 import etop
 from etop.heuristics import decode
+from etop.heuristics.ga import _breed, _draws_needed
 from etop.heuristics.pso import _encode, _move, solve_pso
 
 nan, inf = np.nan, np.inf
@@ -267,6 +268,17 @@ for p in range(2):
     assert (decode.routes(orders[p], wild_cuts[p], tame_score[1][p])
             == decode.routes(orders[p], tame_cuts[p], tame_score[1][p]))
 
+# GA roulette: fitness that is no positive number (a row the deadline cut off scores -inf)
+# weighs nothing, and every pick is a row of the population.
+parents = np.repeat(np.arange(6)[:, None], 4, axis=1)
+uniforms = np.random.default_rng(0).random(_draws_needed(6, 4))
+for fit in ([nan] * 6, [-inf, 2.0, nan, inf, -1.0, 1.0]):
+    trial, _, _, _ = _breed(uniforms, 0, parents, np.array(fit), 6, True, np.full(4, 5), 1,
+                            0.0, 0.0)
+    chosen = trial[:6, 0]
+    assert np.all(trial[:6] == chosen[:, None]), trial
+    assert set(chosen.tolist()) <= set([i for i, f in enumerate(fit) if 0 < f < inf] or [0]), trial
+
 # The solver function itself, called without the registry's checks.
 for bad in ({"w_start": nan}, {"c1": inf}, {"c2": nan, "w_end": inf}, {"w_start": 1e300}):
     result = solve_pso(instance, seed=0, iterations=30, **bad)
@@ -276,8 +288,9 @@ print("kernels held")
 
 
 def test_kernels_never_index_out_of_bounds_whatever_numbers_reach_them():
-    """NaN, infinite or out-of-range numbers reaching the compiled PSO and decoding kernels
-    are clamped into range (a NaN position floored to an index used to crash the process)."""
+    """NaN, infinite or out-of-range numbers reaching the compiled PSO, GA and decoding
+    kernels are clamped into range (a NaN position floored to an index used to crash the
+    process)."""
     result = subprocess.run([sys.executable, "-c", KERNEL_ABUSE], capture_output=True,
                             text=True, cwd=tempfile.gettempdir(), timeout=300)
     assert result.returncode == 0 and "kernels held" in result.stdout, (
