@@ -34,15 +34,29 @@ import time
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
+from etop.errors import EtopError
 from etop.evaluate import evaluate
 from etop.instance import Instance
-from etop.result import FEASIBLE, NO_SOLUTION, Result
+from etop.result import FEASIBLE, NO_SOLUTION, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
 
 #: Objective ticks per reward unit (the disjunction penalties).
 REWARD_TICKS = 10**6
 #: Time limit when the caller gives none, seconds (GLS gains little after ~1 s on small).
 DEFAULT_TIME_LIMIT = 1.0
+#: Most entries of the (n+2) x (n+2) matrices (one per speed class and the arc costs) a model
+#: may hold: OR-Tools takes them as Python lists of lists, about 50 bytes and 0.1 us an entry.
+MAX_MATRIX_ENTRIES = 20_000_000
+
+
+def matrix_entries(n: int, classes: int) -> int:
+    """Entries of the matrices a model of n targets and ``classes`` speed classes registers."""
+    return (classes + 1) * (n + 2) ** 2
+
+
+def max_targets(classes: int) -> int:
+    """The largest n whose matrices stay within :data:`MAX_MATRIX_ENTRIES`."""
+    return math.isqrt(MAX_MATRIX_ENTRIES // (classes + 1)) - 2
 
 FIRST_SOLUTION = ("ALL_UNPERFORMED", "BEST_INSERTION", "PARALLEL_CHEAPEST_INSERTION",
                   "PATH_CHEAPEST_ARC", "LOCAL_CHEAPEST_INSERTION", "SAVINGS", "AUTOMATIC")
@@ -51,11 +65,13 @@ METAHEURISTICS = ("GUIDED_LOCAL_SEARCH", "SIMULATED_ANNEALING", "TABU_SEARCH",
 
 
 def time_ticks(instance: Instance, resolution: int) -> tuple[np.ndarray, int]:
-    """Integer transit ticks (K, n+2, n+2) and capacity, rounded so ticks never undercount.
+    """Integer transit ticks (C, n+2, n+2), one matrix per speed class, and the capacity,
+    rounded so ticks never undercount.
 
-    ``ticks[k, i, j]`` covers UAV k's leg i -> j plus the service at j; arcs into node n+1 (the
-    end) carry the last leg when the instance has an end point, else zero; the empty route
-    0 -> n+1, arcs out of n+1 and arcs into the depot cost zero.
+    ``ticks[c, i, j]`` covers the leg i -> j at class c's speed (UAV k flies class
+    ``instance.uav_class[k]``) plus the service at j; arcs into node n+1 (the end) carry the
+    last leg when the instance has an end point, else zero; the empty route 0 -> n+1, arcs out
+    of n+1 and arcs into the depot cost zero.
     """
     n = instance.n
     scale = resolution / instance.tmax
@@ -65,11 +81,19 @@ def time_ticks(instance: Instance, resolution: int) -> tuple[np.ndarray, int]:
     if instance.end is not None:
         dist[: n + 1, n + 1] = instance.dist[: n + 1, n + 1]
     service = np.concatenate([[0.0], instance.service, [0.0]])
-    legs = dist[None, :, :] / instance.speeds[:, None, None] + service[None, None, :]
-    legs[:, :, 0] = 0.0
-    legs[:, n + 1, :] = 0.0
-    legs[:, 0, n + 1] = 0.0  # an unused UAV flies nothing, even with an end point
-    ticks = np.ceil(legs * scale).astype(np.int64)
+    ticks = np.empty((instance.class_speeds.size, size, size), dtype=np.int64)
+    legs = np.empty((size, size))
+    for c, speed in enumerate(instance.class_speeds):
+        # In place, one class at a time: on thousands of targets the temporaries of a
+        # whole-array expression cost more time than the arithmetic.
+        np.divide(dist, speed, out=legs)
+        legs += service[None, :]
+        legs[:, 0] = 0.0
+        legs[n + 1, :] = 0.0
+        legs[0, n + 1] = 0.0  # an unused UAV flies nothing, even with an end point
+        legs *= scale
+        np.ceil(legs, out=legs)
+        ticks[c] = legs
     return ticks, int(math.floor(instance.tmax * scale))
 
 
@@ -104,6 +128,12 @@ def _routes(routing: pywrapcp.RoutingModel, manager: pywrapcp.RoutingIndexManage
     return routes
 
 
+def _unsolved(instance: Instance, start: float) -> Result:
+    """The run the time limit stopped while the model was being built: the empty plan."""
+    return Result.from_plan(instance, "ortools", None, TIME_LIMIT, stats={"solutions": 0},
+                            seconds=time.perf_counter() - start)
+
+
 def solve_ortools(instance: Instance, *, seed: int | None = None,
                   time_limit: float | None = None, first_solution: str = "ALL_UNPERFORMED",
                   metaheuristic: str = "GUIDED_LOCAL_SEARCH", resolution: int = 10**6,
@@ -113,14 +143,31 @@ def solve_ortools(instance: Instance, *, seed: int | None = None,
     ``time_limit`` in seconds (None: :data:`DEFAULT_TIME_LIMIT`); ``solution_limit`` > 0 also
     stops after that many solutions; ``resolution`` = integer time ticks per T_max. The seed is
     unused. History: ``[seconds, reward]`` at every improving solution. Status ``feasible``
-    (``no_solution`` if the search found none within its limits).
+    (``no_solution`` if the search found none within its limits, ``time_limit`` with the empty
+    plan if building the model used up the limit). Raises EtopError, before any work, when
+    the model's matrices would exceed :data:`MAX_MATRIX_ENTRIES` entries.
     """
-    start = time.perf_counter()
     n, K = instance.n, instance.num_uavs
+    classes = instance.class_speeds.size
+    if matrix_entries(n, classes) > MAX_MATRIX_ENTRIES:
+        raise EtopError(f"ortools handles at most {max_targets(classes)} targets with "
+                        f"{classes} speed classes (this instance has {n}): its "
+                        f"{classes + 1} (n+2)^2 matrices would pass through Python lists (some "
+                        f"{matrix_entries(n, classes) * 50 / 1e9:.0f} GB)")
+    start = time.perf_counter()
+    limit = DEFAULT_TIME_LIMIT if time_limit is None else time_limit
     ticks, capacity = time_ticks(instance, resolution)
     manager = pywrapcp.RoutingIndexManager(n + 2, K, [0] * K, [n + 1] * K)
     routing = pywrapcp.RoutingModel(manager)
-    transits = [routing.RegisterTransitMatrix(ticks[k].tolist()) for k in range(K)]
+    # UAVs of one speed class share one transit matrix. Registering one is the slow part of
+    # building the model, so the clock is checked after each.
+    by_class = []
+    for matrix in ticks:
+        by_class.append(routing.RegisterTransitMatrix(matrix.tolist()))
+        if time.perf_counter() - start >= limit:
+            return _unsolved(instance, start)
+    del ticks
+    transits = [by_class[c] for c in instance.uav_class]
     routing.AddDimensionWithVehicleTransits(transits, 0, capacity, True, "time")
     routing.SetArcCostEvaluatorOfAllVehicles(
         routing.RegisterTransitMatrix(arc_costs(instance).tolist()))
@@ -149,8 +196,11 @@ def solve_ortools(instance: Instance, *, seed: int | None = None,
         routing_enums_pb2.FirstSolutionStrategy, first_solution)
     parameters.local_search_metaheuristic = getattr(
         routing_enums_pb2.LocalSearchMetaheuristic, metaheuristic)
-    limit = DEFAULT_TIME_LIMIT if time_limit is None else time_limit
-    parameters.time_limit.FromMilliseconds(max(1, int(limit * 1000)))
+    # The search gets what building the model left of the limit.
+    left = limit - (time.perf_counter() - start)
+    if left <= 0:
+        return _unsolved(instance, start)
+    parameters.time_limit.FromMilliseconds(max(1, int(left * 1000)))
     if solution_limit:
         parameters.solution_limit = solution_limit
     solution = routing.SolveWithParameters(parameters)

@@ -62,6 +62,7 @@ def test_a_solution_limit_makes_runs_reproducible():
 def test_integer_scaling_never_undercounts_time():
     instance = etop.suite("small")[0].replace(tmax=333.3333333)
     ticks, capacity = time_ticks(instance, 10**6)
+    ticks = ticks[instance.uav_class]  # one matrix per speed class -> one per UAV
     scale = 10**6 / instance.tmax
     n = instance.n
     travel = instance.dist[None] / instance.speeds[:, None, None]
