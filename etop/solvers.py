@@ -3,13 +3,15 @@
 Solvers come from the ``etop.solvers`` entry-point group (the built-in ones are declared in
 etop's pyproject exactly like a user's plug-in) and from :func:`register`. An entry may be
 
-* a :class:`Solver` (typed, validated parameters),
+* a :class:`Solver` (parameters with a :class:`Param` spec: type and range; their defaults
+  are the function's own, read from its signature),
 * a plain function ``f(instance, *, seed=None, time_limit=None, **params) -> Result``; its
   keyword parameters with defaults become its parameters, typed by their defaults, or
 * a class in the original benchmark's style, ``__init__(vehicle_num, vehicles_speed,
   target_num, targets, time_lim)`` and ``run() -> (task_assignment, seconds)``.
 
-Calling a solver validates the parameters, runs it, and has the evaluator re-score its plan.
+Calling a solver validates the parameters (one place, :meth:`Param.parse`: type, range, and
+finite floats), runs it, and has the evaluator re-score its plan.
 """
 
 from __future__ import annotations

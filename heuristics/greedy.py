@@ -100,4 +100,4 @@ def solve_greedy(instance: Instance, *, seed: int | None = None,
 
 
 SOLVER = Solver("greedy", solve_greedy, deterministic=True,
-                description="greedy best reward-per-time insertion (deterministic)")
+                description="greedy best reward-per-time insertion")
