@@ -19,6 +19,8 @@ still reach the end, so every label is a complete feasible route.
 
 from __future__ import annotations
 
+import time
+
 import numba
 import numpy as np
 
@@ -27,6 +29,18 @@ MAX_TARGETS = 128
 #: ``label_routes`` status codes.
 COMPLETE = 0  # every label was explored: exact within the threshold
 LABEL_LIMIT = 1  # stopped at max_labels: the routes found are a subset
+DEADLINE = 2  # stopped at the deadline: the routes found are a subset
+
+#: Labels extended between two looks at the clock (a look costs about a microsecond).
+CLOCK_EVERY = 1024
+
+
+@numba.njit(cache=True)
+def now() -> float:
+    """``time.perf_counter()`` from compiled code, so long kernels can honour a deadline."""
+    with numba.objmode(value="float64"):
+        value = time.perf_counter()
+    return value
 
 
 @numba.njit(cache=True)
@@ -67,7 +81,7 @@ def _grow(array, size):
 
 @numba.njit(cache=True)
 def label_routes(T, service, profit, allowed, limit, end_leg, threshold, adaptive, beam,
-                 max_labels):
+                 max_labels, deadline):
     """Grow every route over ``allowed`` targets whose profit can exceed ``threshold``.
 
     ``T`` (V x V) leg times of the class, ``service`` and ``profit`` by vertex id, ``allowed``
@@ -75,9 +89,11 @@ def label_routes(T, service, profit, allowed, limit, end_leg, threshold, adaptiv
     the midpoint between ``threshold`` and the best profit found (pricing: the maximum is still
     found exactly) and labels need a profit above it; otherwise labels with profit at least
     ``threshold`` are output (enumeration). ``beam > 0`` keeps only the ``beam`` most
-    profitable labels of each layer (heuristic). Returns ``(status, best, out, last, parent,
-    time, profit)``: ``out`` are the indices of the output labels, ``best`` the largest profit
-    seen (``-inf`` if none), ``parent`` links a label to its prefix (-1 for the root 0).
+    profitable labels of each layer (heuristic). At ``deadline`` (a ``time.perf_counter()``
+    value, checked every :data:`CLOCK_EVERY` labels) it stops with status DEADLINE.
+    Returns ``(status, best, out, last, parent, time, profit)``: ``out`` are the indices of
+    the output labels, ``best`` the largest profit seen (``-inf`` if none), ``parent`` links a
+    label to its prefix (-1 for the root 0).
     """
     V = T.shape[0]
     n_vertices = allowed.size
@@ -115,12 +131,17 @@ def label_routes(T, service, profit, allowed, limit, end_leg, threshold, adaptiv
     best = -np.inf
     base = threshold
     status = COMPLETE
+    extended = 0
     layer = np.zeros(1, dtype=np.int64)
     while layer.size > 0 and status == COMPLETE:
         seen = {(np.uint64(0), np.uint64(0), np.uint64(0)): 0}
         nxt = np.empty(max(16, layer.size), dtype=np.int64)
         n_next = 0
         for idx in range(layer.size):
+            extended += 1
+            if extended % CLOCK_EVERY == 0 and now() >= deadline:
+                status = DEADLINE
+                break
             a = layer[idx]
             v, t, p, w0, w1 = lab_v[a], lab_t[a], lab_p[a], lab_w0[a], lab_w1[a]
             for j in range(1, V):
@@ -249,22 +270,23 @@ class ClassPricer:
         self.end_leg = np.ascontiguousarray(end_leg, dtype=np.float64)
 
     def _run(self, values: np.ndarray, allowed: np.ndarray, threshold: float, adaptive: bool,
-             beam: int, max_labels: int):
+             beam: int, max_labels: int, deadline: float):
         return label_routes(self.travel, self.service, values, allowed, self.limit,
                             self.end_leg, float(threshold), adaptive, int(beam),
-                            int(max_labels))
+                            int(max_labels), float(deadline))
 
     def price(self, values: np.ndarray, offset: float, *, eps: float, beam: int,
-              max_labels: int, max_columns: int) -> tuple[bool, float, list[tuple[int, ...]]]:
+              max_labels: int, max_columns: int,
+              deadline: float = np.inf) -> tuple[bool, float, list[tuple[int, ...]]]:
         """Routes whose value ``sum values - offset`` exceeds ``eps``, best first (at most
         ``max_columns``). Only targets of positive value are used: with triangle-inequality
         times a target of value <= 0 never improves a route. Returns ``(exact, best, routes)``
-        where, when ``exact`` (no beam, no label limit), ``best`` is an upper bound on the best
-        route value (at least ``eps``)."""
+        where, when ``exact`` (no beam, no label limit, not stopped at ``deadline``), ``best``
+        is an upper bound on the best route value (at least ``eps``)."""
         values = np.ascontiguousarray(values, dtype=np.float64)
         allowed = self.reachable & (values > 0.0)
         status, best, out, last, parent, time, profit = self._run(
-            values, allowed, offset + eps, True, beam, max_labels)
+            values, allowed, offset + eps, True, beam, max_labels, deadline)
         exact = status == COMPLETE and beam <= 0
         routes: list[tuple[int, ...]] = []
         if out.size:
@@ -279,13 +301,14 @@ class ClassPricer:
         return exact, max(float(best) - offset, eps), routes
 
     def enumerate(self, values: np.ndarray, offset: float, threshold: float, *,
-                  max_labels: int) -> tuple[bool, list[tuple[int, ...]]]:
+                  max_labels: int,
+                  deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]]]:
         """Every route (one order per visited set) with ``sum values - offset >= threshold``,
         over all reachable targets. Returns ``(complete, routes)``; ``complete`` is False when
-        the label limit stopped the search."""
+        the label limit or ``deadline`` stopped the search."""
         values = np.ascontiguousarray(values, dtype=np.float64)
         status, _, out, last, parent, time, profit = self._run(
-            values, self.reachable, offset + threshold, False, 0, max_labels)
+            values, self.reachable, offset + threshold, False, 0, max_labels, deadline)
         if status != COMPLETE:
             return False, []
         offsets, flat = extract_routes(out, last, parent, time, self.end_leg,

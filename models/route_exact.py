@@ -17,10 +17,12 @@ bound ``sum_i pi_i + sum_c m_c max(0, max_p (r_p - pi(p)))`` after every exact p
 
 The incumbent comes from ``warm_start`` (a plan), a registered heuristic named by
 ``incumbent_method`` (asked through the registry, never imported), an internal route local
-search, and the set-packing MIP over the generated columns. The search runs for a wall-clock
-budget (``search_seconds``), so on instances it does not settle the returned plan (never the
-proven optimum value) can vary between runs; with ``search_seconds=0`` the solver is fully
-deterministic.
+search, and the set-packing MIP over the generated columns. The search's budget is a number of
+rounds, ``search_seconds`` x :data:`ROUNDS_PER_SEARCH_SECOND` (about that many seconds on the
+generated suites, several times more on Chao's long routes), so the solver is deterministic:
+its plan depends on the clock only when the time limit stops a phase. Every phase honours the
+time limit: the labelling and the search check a deadline inside their compiled loops, each
+HiGHS solve gets the time that is left.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from etop.evaluate import evaluate
 from etop.generator import generate
 from etop.instance import Instance
 from etop.plan import Plan, as_plan
-from etop.result import ERROR, OPTIMAL, TIME_LIMIT, Result
+from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
 from .master import RouteMaster, solve_packing
@@ -45,12 +47,21 @@ from .route_search import improve_plan
 
 PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
 BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
+#: Local-search rounds per unit of ``search_seconds``: a work budget, not a clock, so that the
+#: plan does not depend on the machine's speed.
+ROUNDS_PER_SEARCH_SECOND = 1000
+#: The last search, whose routes are packed together, gets this many times ``search_seconds``.
+FINAL_SEARCH_SHARE = 4.0
+#: Without a time limit a set-packing MIP still stops after this many seconds (a cap that
+#: only a pathological column pool reaches).
+PACKING_SECONDS = 30.0
 
 
 class _Clock:
     def __init__(self, time_limit: float | None) -> None:
         self.start = time.perf_counter()
         self.limit = time_limit
+        self.deadline = math.inf if time_limit is None else self.start + time_limit
         self.phases: dict[str, float] = {}
         self._mark = self.start
 
@@ -62,6 +73,10 @@ class _Clock:
 
     def expired(self) -> bool:
         return self.remaining() <= 0
+
+    def packing_seconds(self) -> float:
+        """HiGHS time for a set-packing MIP: what is left, at most :data:`PACKING_SECONDS`."""
+        return max(0.01, min(self.remaining(), PACKING_SECONDS))
 
     def phase(self, name: str) -> None:
         """Charge the time since the last call to phase ``name``."""
@@ -130,14 +145,17 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     """Prove the optimum of ``instance`` or return the best plan with a valid upper bound.
 
     ``warm_start``: a plan (Plan or list of routes, one per UAV) used as the first incumbent.
-    ``time_limit`` in seconds (None: no limit); when it or a route/label limit stops the
-    search the status is ``time_limit`` and ``bound`` is still a valid upper bound. The seed
-    only reaches the incumbent heuristic. Raises EtopError for more than 128 targets or an
-    infeasible or malformed warm start.
+    ``time_limit`` in seconds (None: no limit); when it stops the search the status is
+    ``time_limit``, when a route or label limit does it is ``feasible``; ``bound`` is a valid
+    upper bound either way. The seed only reaches the incumbent heuristic and the local
+    search's generator (0 when None). ``search_seconds`` is the local search's budget in units
+    of :data:`ROUNDS_PER_SEARCH_SECOND` rounds. Raises EtopError for more than 128 targets
+    (before any work) or an infeasible or malformed warm start.
     """
     if instance.n > MAX_TARGETS:
-        raise EtopError(f"the exact solver handles at most {MAX_TARGETS} targets, "
-                        f"got n = {instance.n}")
+        raise EtopError(f"exact handles at most {MAX_TARGETS} targets (this instance has "
+                        f"{instance.n}): its labels keep the visited targets in 128 bits; "
+                        "use a heuristic")
     clock = _Clock(time_limit)
     problem = _Problem(instance)
     integral = instance.has_integer_rewards
@@ -159,12 +177,12 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
             raise EtopError(f"warm_start: {evaluation.violations[0].message}")
         offer(start)
     stats: dict = {"bound_source": "reachable_reward", "lp_bound": None, "gap": None,
-                   "columns": 0, "enumerated_routes": 0, "proof": None, "cg_iterations": 0,
-                   "phase_seconds": clock.phases}
+                   "columns": 0, "enumerated_routes": 0, "proof": None, "cg_iterations": 0}
     bound = reachable_reward
 
     def finish(status: str) -> Result:
         clock.phase("finish")
+        stats.update({f"seconds_{phase}": seconds for phase, seconds in clock.phases.items()})
         nonlocal bound
         if status == OPTIMAL:
             bound = best
@@ -182,9 +200,11 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
 
     found_routes: list[tuple[int, tuple[int, ...]]] = []  # (uav, route) seen by the search
 
-    def local_search(seconds: float) -> None:
-        offer(improve_plan(instance, best_plan, rng, max(0.0, min(seconds, clock.remaining())),
-                           target=reachable_reward, pool=found_routes))
+    def local_search(budget: float) -> None:
+        """Search from the incumbent for ``budget`` x ROUNDS_PER_SEARCH_SECOND rounds."""
+        offer(improve_plan(instance, best_plan, rng, round(budget * ROUNDS_PER_SEARCH_SECOND),
+                           deadline=clock.deadline, target=reachable_reward,
+                           pool=found_routes))
         clock.phase("local_search")
 
     if search_seconds > 0:
@@ -212,7 +232,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
             for c, pricer in enumerate(problem.pricers):
                 _, _, routes = pricer.price(values, mu[c], eps=PRICING_EPS, beam=beam,
                                             max_labels=max_labels,
-                                            max_columns=columns_per_class)
+                                            max_columns=columns_per_class,
+                                            deadline=clock.deadline)
                 added += sum(master.add(c, route) for route in routes)
             if added:
                 continue
@@ -221,7 +242,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         for c, pricer in enumerate(problem.pricers):
             exact, gain, routes = pricer.price(values, mu[c], eps=PRICING_EPS, beam=0,
                                                max_labels=max_labels,
-                                               max_columns=columns_per_class)
+                                               max_columns=columns_per_class,
+                                               deadline=clock.deadline)
             all_exact &= exact
             best_gain[c] = gain
             added += sum(master.add(c, route) for route in routes)
@@ -243,10 +265,10 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         bound = math.floor(bound + BOUND_EPS)
     bound = min(bound, reachable_reward)
 
-    chosen: list[tuple[int, tuple[int, ...]]] = []
-    _, value, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
-                                     time_limit=max(0.5, min(clock.remaining(), 30.0)))
-    offer(problem.plan_of(chosen))
+    if not clock.expired():
+        _, _, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
+                                     time_limit=clock.packing_seconds())
+        offer(problem.plan_of(chosen))
     clock.phase("column_mip")
     dual_value = float(pi.sum() + (copies * mu).sum())
     values = np.concatenate([[0.0], problem.rewards - pi])
@@ -258,7 +280,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                      - PRICING_EPS * instance.num_uavs - BOUND_EPS)
         pool: list[tuple[int, tuple[int, ...]]] = []
         for c, pricer in enumerate(problem.pricers):
-            complete, routes = pricer.enumerate(values, mu[c], threshold, max_labels=label_cap)
+            complete, routes = pricer.enumerate(values, mu[c], threshold, max_labels=label_cap,
+                                                deadline=clock.deadline)
             pool.extend((c, route) for route in routes)
             stats["enumerated_routes"] = len(pool)
             if not complete or len(pool) > max_enumerated_routes or clock.expired():
@@ -267,7 +290,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         clock.phase("enumeration")
         proven, _, chosen = solve_packing(problem.rewards, problem.copies, pool,
                                           time_limit=None if time_limit is None
-                                          else max(0.5, clock.remaining()))
+                                          else max(0.01, clock.remaining()))
         offer(problem.plan_of(chosen))
         clock.phase("enumeration_mip")
         return proven or None
@@ -284,24 +307,29 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         if (proof := _proof(best, bound, reachable_reward)) is not None:
             stats["proof"] = proof
             return finish(OPTIMAL)
-        if not converged or clock.expired():
+        if clock.expired():
             return finish(TIME_LIMIT)
+        if not converged:  # a label limit stopped the pricing: the duals prove nothing
+            break
         if enumerate_and_pack(label_cap):
             stats["proof"] = "enumeration"
             return finish(OPTIMAL)
-    if time_limit is not None and search_seconds > 0:
+    if search_seconds > 0 and not clock.expired():
         # Routes of many search plans, packed together, often beat every single plan.
-        local_search(0.7 * clock.remaining())
+        local_search(FINAL_SEARCH_SHARE * search_seconds)
         for k, route in found_routes:
             master.add(int(problem.class_of[k]), route)
-        _, _, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
-                                     time_limit=max(0.2, clock.remaining() - 0.5))
-        offer(problem.plan_of(chosen))
+        if not clock.expired():
+            _, _, chosen = solve_packing(problem.rewards, problem.copies, master.columns,
+                                         time_limit=clock.packing_seconds())
+            offer(problem.plan_of(chosen))
         clock.phase("column_mip")
         if (proof := _proof(best, bound, reachable_reward)) is not None:
             stats["proof"] = proof
             return finish(OPTIMAL)
-    return finish(TIME_LIMIT)
+    # No proof: the clock stopped a phase, or one of the solver's own limits (labels,
+    # enumerated routes) ended it.
+    return finish(TIME_LIMIT if clock.expired() else FEASIBLE)
 
 
 def _proof(best: float, bound: float, reachable_reward: float) -> str | None:

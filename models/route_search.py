@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from etop.instance import Instance
+from etop.models.pricing import now
 from etop.plan import Plan
 
 ACCEPT = 1.01  # an equal-reward round may lengthen the total time by this factor
@@ -186,10 +187,13 @@ def _eject(travel, service, routes, lengths, times, owner, limit, end):
 
 
 @numba.njit(cache=True)
-def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, rng, current):
+def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, deadline, rng,
+           current):
     """Run ``rounds`` ruin-and-recreate rounds from ``routes``/``lengths`` (K x n, in place:
     they end holding the best plan found; ``current`` (K x n+1) receives the last accepted
-    plan, lengths in its last column). Returns the best reward."""
+    plan, lengths in its last column), fewer if the clock passes ``deadline`` (a
+    ``time.perf_counter()`` value, checked before every round). Returns ``(best reward,
+    rounds run)``."""
     K, V = routes.shape[0], reward.size
     owner = np.full(V, -1, dtype=np.int64)
     owner[0] = -2
@@ -203,7 +207,11 @@ def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, r
     best_reward = reward[owner >= 0].sum()
     cur_routes, cur_lengths, cur_times = routes.copy(), lengths.copy(), times.copy()
     cur_reward, cur_time = best_reward, times.sum()
+    done = 0
     for _ in range(rounds):
+        if now() >= deadline:
+            break
+        done += 1
         routes[:] = cur_routes
         lengths[:] = cur_lengths
         times[:] = cur_times
@@ -240,16 +248,18 @@ def search(travel, service, reward, dist, routes, lengths, limit, end, rounds, r
     current[:, -1] = cur_lengths
     routes[:] = best_routes
     lengths[:] = best_lengths
-    return best_reward
+    return best_reward, done
 
 
-def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, seconds: float,
-                 *, target: float = np.inf, chunk: int = 200,
+def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, rounds: int,
+                 *, deadline: float = np.inf, target: float = np.inf, chunk: int = 200,
                  pool: list[tuple[int, tuple[int, ...]]] | None = None) -> Plan:
-    """Search from ``plan`` for about ``seconds`` (in chunks of ``chunk`` rounds), stopping
-    early once the reward reaches ``target``; returns the best plan found. When ``pool`` is
-    given, the routes ``(uav, route)`` of the best and last accepted plan of every chunk are
-    appended to it. The result's feasibility is for the evaluator to confirm."""
+    """Search from ``plan`` for ``rounds`` rounds (in chunks of ``chunk``), stopping early once
+    the reward reaches ``target`` or at ``deadline`` (a ``time.perf_counter()`` value); returns
+    the best plan found. Without the deadline binding the result depends only on the inputs
+    and ``rng``. When ``pool`` is given, the routes ``(uav, route)`` of the best and last
+    accepted plan of every chunk are appended to it. The result's feasibility is for the
+    evaluator to confirm."""
     n, K = instance.n, instance.num_uavs
     routes = np.zeros((K, max(1, n)), dtype=np.int64)
     lengths = np.zeros(K, dtype=np.int64)
@@ -263,14 +273,16 @@ def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, secon
     args = (np.ascontiguousarray(travel), np.ascontiguousarray(
         instance.service_with_depot), reward, np.ascontiguousarray(instance.dist))
     limit = instance.tmax + instance.tolerance
-    deadline = time.perf_counter() + seconds
     current = np.zeros((K, routes.shape[1] + 1), dtype=np.int64)
-    while True:
-        found = search(*args, routes, lengths, limit, end, chunk, rng, current)
+    done = 0
+    while done < rounds and time.perf_counter() < deadline:
+        found, ran = search(*args, routes, lengths, limit, end, min(chunk, rounds - done),
+                            float(deadline), rng, current)
+        done += ran
         if pool is not None:
             for k in range(K):
                 pool.append((k, tuple(int(t) for t in routes[k, : lengths[k]])))
                 pool.append((k, tuple(int(t) for t in current[k, : current[k, -1]])))
-        if found >= target - 1e-9 or time.perf_counter() >= deadline:
+        if found >= target - 1e-9 or ran == 0:
             break
     return Plan([tuple(int(t) for t in routes[k, : lengths[k]]) for k in range(K)])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import time
 
 import highspy
 import numpy as np
@@ -22,7 +23,7 @@ def _check(instance: Instance, result: etop.Result) -> None:
     assert evaluation.reward == result.reward
     assert result.bound is not None and result.bound >= result.reward - 1e-9
     for key in ("bound_source", "lp_bound", "gap", "columns", "enumerated_routes", "proof",
-                "phase_seconds"):
+                "seconds_finish"):
         assert key in result.stats
 
 
@@ -113,22 +114,49 @@ def test_proof_by_collecting_every_reachable_target() -> None:
     assert result.reward == instance.reachable_reward == result.bound
 
 
-def test_enumeration_limit_gives_a_valid_bound_and_time_limit_status() -> None:
+def test_enumeration_limit_gives_a_valid_bound_and_feasible_status() -> None:
     instance = _small("small-09")
     proven = etop.solve(instance, "exact", **QUICK)
     result = etop.solve(instance, "exact", max_enumerated_routes=0, **QUICK)
     _check(instance, result)
-    assert result.status == "time_limit" and result.stats["proof"] is None
+    # The solver's own limit, not the clock, ended the run.
+    assert result.status == "feasible" and result.stats["proof"] is None
     assert result.bound >= proven.reward
     assert result.stats["bound_source"] == "cg_lp"
 
 
 def test_time_limit_is_respected_with_a_valid_bound() -> None:
     instance = _small("small-05")
+    proven = etop.solve(instance, "exact", **QUICK)
+    assert proven.status == "optimal"
+    start = time.perf_counter()
     result = etop.solve(instance, "exact", time_limit=0.05, incumbent_method="none")
+    elapsed = time.perf_counter() - start
     _check(instance, result)
+    assert elapsed <= 0.05 + max(1.0, 0.05 * 0.05)  # the limit, with the allowed slack
     assert result.status in ("time_limit", "optimal")
-    assert result.bound >= 154  # the proven optimum of small-05 (results/optima_small.csv)
+    assert result.bound >= proven.reward
+
+
+def test_time_limit_holds_on_a_chao_instance_with_long_routes() -> None:
+    # 100 targets on routes of some 30: the labelling, the search's 2-opt and the packing
+    # MIPs all outlast a short limit unless each checks the clock.
+    instance = etop.chao.load("p4.3.f")
+    limit = 3.0
+    start = time.perf_counter()
+    result = etop.solve(instance, "exact", time_limit=limit)
+    elapsed = time.perf_counter() - start
+    _check(instance, result)
+    assert elapsed <= limit + max(1.0, 0.05 * limit)
+    assert result.status in ("time_limit", "optimal")
+
+
+def test_no_time_limit_gives_a_plan_that_does_not_depend_on_the_clock() -> None:
+    # medium-00 is not proven: the solver ends by its own label limit, after searching.
+    instance = _small("medium-00")
+    runs = [etop.solve(instance, "exact") for _ in range(2)]
+    assert runs[0].status == runs[1].status == "feasible"
+    assert runs[0].routes == runs[1].routes
 
 
 @pytest.mark.parametrize("n", [0, 4])
