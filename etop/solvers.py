@@ -166,6 +166,8 @@ class Solver:
     ``warm_up``, if given, is called once per process before the first run, outside the run's
     clock and time limit: it lets a solver compile its JIT code (numba) on a tiny instance, so
     that compilation, a start-up cost like importing, never eats a run's time budget.
+    A MemoryError from the method (an instance or parameters too large for the machine)
+    becomes an EtopError.
     """
 
     name: str
@@ -218,7 +220,14 @@ class Solver:
             self.warm_up()
             _warmed_up.add(self.warm_up)
         start = time.perf_counter()
-        result = self.function(instance, seed=seed, time_limit=time_limit, **values)
+        try:
+            result = self.function(instance, seed=seed, time_limit=time_limit, **values)
+        except MemoryError as exc:
+            # An allocation this machine refused: the instance or the parameters are too large
+            # for it, which only the caller can change.
+            raise EtopError(f"solver {self.name!r} ran out of memory on {instance.name!r} "
+                            f"({exc or 'MemoryError'}); use smaller parameters or instance"
+                            ) from None
         elapsed = time.perf_counter() - start
         if not isinstance(result, Result):
             raise EtopError(f"solver {self.name!r} returned {type(result).__name__}, "

@@ -259,6 +259,16 @@ def test_a_bad_time_limit_is_an_etop_error(limit):
         etop.solve(etop.generate("small", 0, num_targets=3), "ga", time_limit=limit)
 
 
+def test_a_method_out_of_memory_is_an_etop_error():
+    def hungry(instance, *, seed=None, time_limit=None):
+        raise MemoryError("Unable to allocate 8.00 TiB for an array")
+
+    solver = etop.register("hungry", hungry)
+    with pytest.raises(EtopError, match="solver 'hungry' ran out of memory on 'small-00' "
+                                        r"\(Unable to allocate 8.00 TiB"):
+        solver(etop.suite("small")[0])
+
+
 def test_seed_and_time_limit_are_no_solver_parameters():
     for name in ("seed", "time_limit"):
         with pytest.raises(EtopError, match=f"{name} is not a solver parameter"):
@@ -288,6 +298,7 @@ HOSTILE_PARAMS = [
     ("pso", "init_velocity=2", "init_velocity: 2.0 is above the maximum 1"),
     ("pso", "c2=1e6", "c2: 1000000.0 is above the maximum 10"),
     ("pso", "w_end=1.5", "w_end: 1.5 is above the maximum 1"),
+    ("ga", "pop_size=1000000000000", "solver 'ga' ran out of memory on 'small-00'"),
 ]
 
 
