@@ -362,5 +362,6 @@ SOLVER = Solver(
                       "(0: exact pricing only)"),
         "columns_per_class": Param(int, low=1, help="columns added per class and round"),
         "search_seconds": Param(float, low=0.0, high=3600.0,
-                                help="time for the route local search"),
+                                help="route local-search budget, in units of "
+                                f"{ROUNDS_PER_SEARCH_SECOND} rounds (about seconds)"),
     })
