@@ -36,6 +36,11 @@ Default ``speed_classes=True``, by measurement (``benchmarks/mip_small.py --time
 ended with gaps 4.4 / 6.0 / 8.0 / 4.2 % against 5.6 / 20.2 / 13.9 / 4.2 % for the per-UAV
 model, better incumbents at equal or tighter bounds.
 
+The time limit covers building the model, which on hundreds of targets takes seconds: rows
+are built under a deadline, the arc set and variables and the first hand-over to HiGHS (both
+without a look at the clock) are not started when their measured rates say they cannot end in
+time, and HiGHS gets what is left. Instances of more than ``MAX_TARGETS`` targets are refused.
+
 Instances with an end point (classic TOP) are supported: the return arcs then carry the last
 leg's time. Raises :class:`etop.EtopError` for an unavailable solver or an infeasible warm start.
 """
@@ -51,6 +56,7 @@ import numpy as np
 import pyomo.environ as pyo
 from pyomo.contrib.solver.common.factory import SolverFactory
 from pyomo.contrib.solver.common.results import TerminationCondition
+from pyomo.core.expr import LinearExpression
 
 from etop import EtopError, Instance, evaluate, get_solver, route_time
 from etop.models.separation import fractional_violations, subtours
@@ -62,6 +68,13 @@ from etop.solvers import Param, Solver
 CUT_TOLERANCE = 1e-3
 #: At most this many LP separation rounds before the MIP (each adds every violated cut found).
 MAX_LP_ROUNDS = 200
+#: Larger instances are refused: the model alone would take minutes and gigabytes to build.
+MAX_TARGETS = 1000
+#: Arcs a second Pyomo turns into the arc set and its variables (measured some 150 000 on a
+#: busy 2-core machine; the rows follow at about 30 000 arcs a second).
+ARCS_PER_SECOND = 100_000
+#: Variables and rows a second Pyomo hands to HiGHS on the first solve (measured some 40 000).
+HANDOVER_PER_SECOND = 30_000
 
 
 @dataclass
@@ -99,10 +112,15 @@ def _groups(instance: Instance, speed_classes: bool) -> list[Group]:
         leg = instance.dist[: n + 1, : n + 1] / speed
         leg[:, 0] = instance.dist[: n + 1, n + 1] / speed if instance.end is not None else 0.0
         first = leg[0] + service  # 0 -> i, served
-        targets = [i for i in range(1, n + 1) if first[i] + leg[i, 0] <= limit]
+        kept = np.flatnonzero(first[1:] + leg[1:, 0] <= limit) + 1
+        targets = kept.tolist()
         arcs = [(0, j) for j in targets] + [(i, 0) for i in targets]
-        arcs += [(i, j) for i in targets for j in targets
-                 if i != j and first[i] + leg[i, j] + service[j] + leg[j, 0] <= limit]
+        # 0 -> i -> j (-> end) fits, for every pair at once; row-major order is (i, then j).
+        fits = (first[kept][:, None] + leg[np.ix_(kept, kept)] + service[kept][None, :]
+                + leg[kept, 0][None, :]) <= limit
+        np.fill_diagonal(fits, False)
+        rows, cols = np.nonzero(fits)
+        arcs += list(zip(kept[rows].tolist(), kept[cols].tolist(), strict=True))
         groups.append(Group(speed, uavs, targets, arcs, leg))
     return groups
 
@@ -111,13 +129,49 @@ def _at_most(terms: list, limit: float):
     return sum(terms) <= limit if terms else pyo.Constraint.Skip
 
 
-def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowModel:
+class _BuildClock:
+    """The deadline of a model build. Pyomo calls a constraint rule once per row, for up to
+    millions of rows; a wrapped rule looks at the clock every ``ROWS_PER_LOOK`` rows and,
+    once the deadline has passed, skips the remaining rows (an exception raised in a rule
+    would be logged by Pyomo as an error)."""
+
+    ROWS_PER_LOOK = 1024
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+        self.rows = 0
+        self.expired = False
+
+    def look(self) -> bool:
+        """True once the deadline has passed."""
+        self.expired = self.expired or time.perf_counter() >= self.deadline
+        return self.expired
+
+    def rule(self, function, rows_per_look: int = ROWS_PER_LOOK):
+        def checked(*args):
+            self.rows += 1
+            if self.expired or (self.rows % rows_per_look == 0 and self.look()):
+                return pyo.Constraint.Skip
+            return function(*args)
+        return checked
+
+
+def build_flow_model(instance: Instance, speed_classes: bool = True,
+                     deadline: float = math.inf) -> FlowModel | None:
     """The paper's flow model without subtour cuts (the empty ``gsec`` list receives them).
 
     ``speed_classes=False`` gives the 3-index model (one group per UAV), ``True`` the
-    speed-class aggregation; see the module doc. All variables are binary.
+    speed-class aggregation; see the module doc. All variables are binary. None when the
+    clock passed ``deadline`` (a ``time.perf_counter()`` value) before the model was built:
+    on hundreds of targets building takes seconds (some 30 000 arcs a second).
     """
+    clock = _BuildClock(deadline)
     groups = _groups(instance, speed_classes)
+    arcs = sum(len(group.arcs) for group in groups)
+    # Pyomo builds the arc set and its variables in one go, without a look at the clock:
+    # do not start what cannot end in time.
+    if clock.look() or time.perf_counter() + arcs / ARCS_PER_SECOND > deadline:
+        return None
     tmax = instance.tmax + instance.tolerance
     reward, service = instance.reward_with_depot, instance.service_with_depot
     m = pyo.ConcreteModel(name=f"etop_flow[{instance.name}]")
@@ -126,8 +180,12 @@ def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowMode
                                              for i in grp.targets])
     m.arcs = pyo.Set(dimen=3, initialize=[(g, i, j) for g, grp in enumerate(groups)
                                           for i, j in grp.arcs])
+    if clock.look():
+        return None
     m.x = pyo.Var(m.arcs, domain=pyo.Binary)
     m.y = pyo.Var(m.served, domain=pyo.Binary)
+    if clock.look():
+        return None
     out_arcs: dict[tuple[int, int], list] = {}
     in_arcs: dict[tuple[int, int], list] = {}
     for g, i, j in m.arcs:
@@ -135,10 +193,10 @@ def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowMode
         in_arcs.setdefault((g, j), []).append(m.x[g, i, j])
     m.reward = pyo.Objective(expr=sum(reward[i] * m.y[g, i] for g, i in m.served),
                              sense=pyo.maximize)
-    m.out_degree = pyo.Constraint(m.served, rule=lambda m, g, i:
-                                  sum(out_arcs[g, i]) == m.y[g, i])
-    m.in_degree = pyo.Constraint(m.served, rule=lambda m, g, i:
-                                 sum(in_arcs[g, i]) == m.y[g, i])
+    m.out_degree = pyo.Constraint(m.served, rule=clock.rule(lambda m, g, i:
+                                  sum(out_arcs[g, i]) == m.y[g, i]))
+    m.in_degree = pyo.Constraint(m.served, rule=clock.rule(lambda m, g, i:
+                                 sum(in_arcs[g, i]) == m.y[g, i]))
     # A group (or the fleet) that can reach no target has no arcs: its rows are skipped.
     m.depot_routes = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
         out_arcs.get((g, 0), []), len(groups[g].uavs)))
@@ -148,21 +206,33 @@ def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowMode
     for g, i in m.served:
         by_target.setdefault(i, []).append(m.y[g, i])
     m.T = pyo.Set(initialize=sorted(by_target))
-    m.visit_once = pyo.Constraint(m.T, rule=lambda m, i: sum(by_target[i]) <= 1)
+    m.visit_once = pyo.Constraint(m.T, rule=clock.rule(lambda m, i: sum(by_target[i]) <= 1))
     # The paper's time constraint; for a speed class it is the class's total time budget
     # (|g| routes of at most T_max each), valid and what keeps the class model's LP bound at
     # the per-UAV model's: the big-M time propagation alone leaves it at the total reward.
-    m.time_limit = pyo.Constraint(m.G, rule=lambda m, g: _at_most(
-        [groups[g].leg[i, j] * m.x[g, i, j] for gg, i, j in m.arcs if gg == g]
-        + [service[i] * m.y[g, i] for i in groups[g].targets], len(groups[g].uavs) * tmax))
+    def group_time(m, g):
+        # One row over every arc of the group: a LinearExpression is built at once, where a
+        # sum of products would create an expression object per term.
+        grp = groups[g]
+        if not grp.targets:
+            return pyo.Constraint.Skip
+        coefficients = [float(grp.leg[i, j]) for i, j in grp.arcs]
+        coefficients += [float(service[i]) for i in grp.targets]
+        variables = [m.x[g, i, j] for i, j in grp.arcs] + [m.y[g, i] for i in grp.targets]
+        return LinearExpression(constant=0.0, linear_coefs=coefficients,
+                                    linear_vars=variables) <= len(grp.uavs) * tmax
+
+    m.time_limit = pyo.Constraint(m.G, rule=clock.rule(group_time, rows_per_look=1))
+    if clock.look():
+        return None
     if speed_classes:
         # arrival[i] = time when the service at i ends; increasing along a route.
         earliest = {i: min(grp.leg[0, i] for grp in groups if i in grp.targets) + service[i]
                     for i in m.T}
         m.arrival = pyo.Var(m.T, bounds=lambda m, i: (earliest[i], tmax))
-        m.time_start = pyo.Constraint(m.T, rule=lambda m, j: m.arrival[j] >= sum(
+        m.time_start = pyo.Constraint(m.T, rule=clock.rule(lambda m, j: m.arrival[j] >= sum(
             (groups[g].leg[0, j] + service[j]) * m.x[g, 0, j]
-            for g in m.G if (g, 0, j) in m.arcs))
+            for g in m.G if (g, 0, j) in m.arcs)))
         inner = [(g, i, j) for g, i, j in m.arcs if i != 0 and j != 0]
 
         def propagation(m, g, i, j):
@@ -171,9 +241,11 @@ def build_flow_model(instance: Instance, speed_classes: bool = True) -> FlowMode
             return m.arrival[j] >= m.arrival[i] + step - big_m * (1 - m.x[g, i, j])
 
         m.time_propagation = pyo.Constraint(pyo.Set(dimen=3, initialize=inner),
-                                            rule=propagation)
-        m.route_time_limit = pyo.Constraint(m.T, rule=lambda m, i: m.arrival[i] + sum(
-            groups[g].leg[i, 0] * m.x[g, i, 0] for g in m.G if (g, i, 0) in m.arcs) <= tmax)
+                                            rule=clock.rule(propagation))
+        m.route_time_limit = pyo.Constraint(m.T, rule=clock.rule(lambda m, i: m.arrival[i] + sum(
+            groups[g].leg[i, 0] * m.x[g, i, 0] for g in m.G if (g, i, 0) in m.arcs) <= tmax))
+    if clock.look():
+        return None
     m.gsec = pyo.ConstraintList()
     neighbours = {key: [j for *_, j in (arc.index() for arc in arcs)]
                   for key, arcs in out_arcs.items()}
@@ -266,10 +338,10 @@ def _solver(name: str):
     return solver
 
 
-def _warm_start_plan(instance: Instance, warm_start: PlanLike | None,
-                     incumbent_method: str) -> Plan | None:
+def _warm_start_plan(instance: Instance, warm_start: PlanLike | None, incumbent_method: str,
+                     time_limit: float | None) -> Plan | None:
     if warm_start is None and incumbent_method:
-        warm_start = get_solver(incumbent_method)(instance, seed=0).plan
+        warm_start = get_solver(incumbent_method)(instance, seed=0, time_limit=time_limit).plan
     if warm_start is None:
         return None
     try:
@@ -302,18 +374,34 @@ def solve_mip(instance: Instance, *, seed: int | None = None, time_limit: float 
     ``mip_gap`` of the plan (after flooring for integer rewards), ``time_limit`` when the clock
     stopped the loop with a plan, ``no_solution`` without one, else ``feasible``. stats: gap,
     rounds (MIP solves), lp_rounds, cuts (lp_cuts + mip_cuts), mip_bound (last MIP round's),
-    lp_bound, speed_classes. Raises EtopError for an unavailable solver or a bad warm start.
+    lp_bound, speed_classes. The time limit covers the warm-start heuristic and building the
+    model too; a build it stops ends the run with the warm start (``time_limit``) or none
+    (``no_solution``). Raises EtopError for more than :data:`MAX_TARGETS` targets (before any
+    work), an unavailable solver or a bad warm start.
     """
+    if instance.n > MAX_TARGETS:
+        raise EtopError(f"mip handles at most {MAX_TARGETS} targets (this instance has "
+                        f"{instance.n}): its Pyomo model has a variable per arc, up to n^2 per "
+                        "speed class, built at some 30 000 a second; use a heuristic")
     start = time.perf_counter()
     deadline = math.inf if time_limit is None else start + time_limit
     backend = _solver(solver)
-    plan = _warm_start_plan(instance, warm_start, incumbent_method)
+    plan = _warm_start_plan(instance, warm_start, incumbent_method,
+                            None if time_limit is None else time_limit)
     best_routes = plan.as_lists() if plan is not None else None
     best_reward = evaluate(instance, plan).reward if plan is not None else -1.0
     history: list[list[float]] = []
     if best_routes is not None:
         history.append([time.perf_counter() - start, best_reward])
-    fm = build_flow_model(instance, speed_classes=speed_classes)
+    fm = build_flow_model(instance, speed_classes=speed_classes, deadline=deadline)
+    if fm is None:
+        reward = max(best_reward, 0.0)
+        bound = _round_bound(instance, instance.reachable_reward, reward)
+        return Result.from_plan(instance, "mip", best_routes,
+                                NO_SOLUTION if best_routes is None else TIME_LIMIT, bound=bound,
+                                history=history, seconds=time.perf_counter() - start,
+                                stats={"speed_classes": speed_classes, "rounds": 0,
+                                       "gap": None if bound <= 0 else (bound - reward) / bound})
     m = fm.model
     bounds = [instance.reachable_reward]
     stats: dict[str, Any] = {"speed_classes": speed_classes, "lp_rounds": 0, "lp_cuts": 0,
@@ -328,14 +416,25 @@ def solve_mip(instance: Instance, *, seed: int | None = None, time_limit: float 
     def remaining() -> float:
         return deadline - time.perf_counter()
 
+    # The first solve hands the whole model to HiGHS, outside HiGHS's clock; later solves
+    # send only the changes. HiGHS gets the time left after that hand-over.
+    rows = sum(len(block) for block in m.component_objects(pyo.Constraint, active=True))
+    handover = (len(m.x) + len(m.y) + rows) / HANDOVER_PER_SECOND
+
+    def highs_seconds() -> float:
+        """Seconds HiGHS may use in the next solve (<= 0: no time for it)."""
+        nonlocal handover
+        seconds, handover = remaining() - handover, 0.0
+        return seconds
+
     timed_out = False
     if len(m.y) and remaining() > 0:
         _set_integrality(fm, integer=False)
         while stats["lp_rounds"] < MAX_LP_ROUNDS:
-            if remaining() <= 0:
+            if (seconds := highs_seconds()) <= 0:
                 timed_out = True
                 break
-            results = backend.solve(m, **options, time_limit=max(remaining(), 0.01))
+            results = backend.solve(m, **options, time_limit=max(seconds, 0.01))
             if results.termination_condition != TerminationCondition.convergenceCriteriaSatisfied:
                 timed_out = remaining() <= 0
                 break
@@ -358,11 +457,11 @@ def solve_mip(instance: Instance, *, seed: int | None = None, time_limit: float 
 
     converged = False
     while len(m.y) and not timed_out:
-        if remaining() <= 0:
+        if (seconds := highs_seconds()) <= 0:
             timed_out = True
             break
         warm = can_warm_start and best_routes is not None and _load_start(fm, best_routes)
-        results = backend.solve(m, **options, time_limit=max(remaining(), 0.01),
+        results = backend.solve(m, **options, time_limit=max(seconds, 0.01),
                                 **({"warmstart_discrete_vars": True} if warm else {}))
         stats["rounds"] += 1
         if results.objective_bound is not None and math.isfinite(results.objective_bound):
