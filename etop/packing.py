@@ -1,0 +1,106 @@
+"""Set packing over routes, solved with HiGHS: the route-recombination step shared by the
+exact solver and the heuristics.
+
+Rows: one per target id 1..n (``sum_p a_ip z_p <= 1``, row ``i - 1``) and one per speed class
+c (``sum_{p in c} z_p <= m_c``, row ``n + c``). A column is a route of one class; its value
+is the route's reward.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import sys
+from collections.abc import Sequence
+
+import highspy
+import numpy as np
+
+INF = highspy.kHighsInf
+#: Above this many columns presolve is switched off: HiGHS presolve on a huge pool can run
+#: far past the time limit without checking it.
+LARGE_POOL = 20_000
+Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
+
+_banner_consumed = False
+
+
+def consume_banner() -> None:
+    """Create and drop one ``Highs`` with stdout silenced, once per process.
+
+    highspy 1.16 prints "Running HiGHS ..." from the C++ constructor of the first ``Highs``
+    object of a process, before any option can switch output off; that line would corrupt
+    ``--json`` output and flood batch logs. The banner is written by C++, so file descriptor
+    1 itself is pointed at /dev/null (redirecting ``sys.stdout`` is not enough).
+    """
+    global _banner_consumed
+    if _banner_consumed:
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    _banner_consumed = True
+
+
+def quiet_highs(threads: int = 1) -> highspy.Highs:
+    """A new ``Highs`` with output off and ``threads`` threads."""
+    consume_banner()
+    model = highspy.Highs()
+    model.setOptionValue("output_flag", False)
+    model.setOptionValue("threads", threads)
+    return model
+
+
+def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy.Highs:
+    """An empty maximisation model with the n target rows and one row per class."""
+    model = quiet_highs(threads)
+    model.changeObjectiveSense(highspy.ObjSense.kMaximize)
+    rows = n + len(copies)
+    upper = np.concatenate([np.ones(n), np.asarray(copies, dtype=np.float64)])
+    model.addRows(rows, np.full(rows, -INF), upper, 0, np.zeros(rows, dtype=np.int32),
+                  np.array([], dtype=np.int32), np.array([], dtype=np.float64))
+    return model
+
+
+def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
+                  time_limit: float | None = None) -> tuple[bool, float, list[Column]]:
+    """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
+    id - 1, ``copies[c]`` the number of UAVs of class c, ``time_limit`` in seconds.
+
+    Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
+    ``value`` the reward of the chosen columns (0 and [] when it found none).
+    """
+    n = int(rewards.size)
+    if not columns:
+        return True, 0.0, []
+    model = packing_model(n, copies)
+    lengths = np.array([len(route) + 1 for _, route in columns], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32)
+    index = np.fromiter(itertools.chain.from_iterable(
+        (*(t - 1 for t in route), n + cls) for cls, route in columns),
+        dtype=np.int32, count=int(lengths.sum()))
+    cost = np.array([rewards[np.asarray(route) - 1].sum() for _, route in columns])
+    model.addCols(len(columns), cost, np.zeros(len(columns)), np.full(len(columns), INF),
+                  index.size, starts, index, np.ones(index.size))
+    model.changeColsIntegrality(len(columns), np.arange(len(columns), dtype=np.int32),
+                                np.full(len(columns), highspy.HighsVarType.kInteger))
+    if len(columns) > LARGE_POOL:
+        model.setOptionValue("presolve", "off")
+    model.setOptionValue("mip_rel_gap", 0.0)
+    model.setOptionValue("mip_abs_gap", 1e-6)
+    if time_limit is not None:
+        model.setOptionValue("time_limit", max(0.01, float(time_limit)))
+    model.run()
+    status = model.getModelStatus()
+    values = np.asarray(model.getSolution().col_value, dtype=np.float64)
+    if values.size != len(columns):
+        return status == highspy.HighsModelStatus.kOptimal, 0.0, []
+    chosen = [columns[p] for p in np.flatnonzero(values > 0.5)]
+    value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in chosen))
+    return status == highspy.HighsModelStatus.kOptimal, value, chosen

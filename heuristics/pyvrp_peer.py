@@ -1,0 +1,116 @@
+"""``pyvrp``: PyVRP (a state-of-the-art open-source routing solver) as a benchmark peer.
+
+Needs the optional extra ``etop[peers]``. The ETOP instance becomes a prize-collecting VRP:
+every target an optional client with its reward as prize and its service time as service
+duration; one profile per speed class whose durations are the class's leg times; one
+vehicle type per class with as many vehicles as the class has UAVs and T_max as shift
+duration. Routes are open (legs back to the depot take no time and cost nothing) unless the
+instance has an end point, which becomes the vehicles' end depot.
+
+PyVRP works in integers: times are multiplied by ``scale = TIME_RESOLUTION / T_max`` and
+every leg and service time is rounded **up** while the shift is rounded down, so every plan
+PyVRP accepts is feasible in real arithmetic (the evaluator re-scores it all the same).
+The arc cost (PyVRP's distance) is the leg time in the instance's own units, rounded up: a
+tie-break far below one unit of prize (a reward unit is worth PRIZE_SCALE).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from etop.errors import EtopError
+from etop.instance import Instance
+from etop.result import FEASIBLE, NO_SOLUTION, TIME_LIMIT, Result
+from etop.solvers import Param, Solver
+
+#: T_max in PyVRP's integer time units.
+TIME_RESOLUTION = 1_000_000
+#: PyVRP prize of one unit of reward; large against the arc costs (route times in the
+#: instance's units), yet small enough for PyVRP's penalty management to work.
+PRIZE_SCALE = 100_000
+#: Largest instance modelled: the integer matrices take 16 bytes per vertex pair and class.
+MAX_TARGETS = 2000
+#: Iterations of a run without a time limit.
+DEFAULT_ITERATIONS = 10_000
+
+
+def _pyvrp():
+    try:
+        import pyvrp
+    except ImportError:
+        raise EtopError("the pyvrp method needs PyVRP: pip install 'etop[peers]'") from None
+    return pyvrp
+
+
+def problem_data(instance: Instance):
+    """The PyVRP ``ProblemData`` of ``instance`` (see the module docstring)."""
+    pyvrp = _pyvrp()
+    n, has_end = instance.n, instance.end is not None
+    scale = TIME_RESOLUTION / instance.tmax
+    points = instance.points
+    locations = [pyvrp.Location(float(x), float(y)) for x, y in points]
+    depots = [pyvrp.Depot(0)] + ([pyvrp.Depot(n + 1)] if has_end else [])
+    clients = [pyvrp.Client(i, service_duration=math.ceil(instance.service[i - 1] * scale),
+                            prize=round(instance.reward[i - 1] * PRIZE_SCALE), required=False)
+               for i in range(1, n + 1)]
+    durations, costs, types = [], [], []
+    for c, (speed, uavs) in enumerate(instance.speed_classes()):
+        legs = instance.dist / speed
+        duration = np.ceil(legs * scale).astype(np.int64)
+        cost = np.ceil(legs).astype(np.int64)
+        if not has_end:  # open routes: the way back is free
+            duration[:, 0] = 0
+            cost[:, 0] = 0
+        durations.append(duration)
+        costs.append(cost)
+        types.append(pyvrp.VehicleType(num_available=len(uavs), start_depot=0,
+                                       end_depot=1 if has_end else 0,
+                                       shift_duration=math.floor(instance.tmax * scale),
+                                       profile=c))
+    return pyvrp.ProblemData(locations, clients, depots, types, costs, durations)
+
+
+def solve_pyvrp(instance: Instance, *, seed: int | None = None,
+                time_limit: float | None = None, iterations: int | None = None) -> Result:
+    """Solve with PyVRP's iterated local search; ``time_limit`` in seconds covers building
+    the model too. Without a limit it runs ``iterations`` (default DEFAULT_ITERATIONS)."""
+    start = time.perf_counter()
+    if instance.n > MAX_TARGETS:
+        raise EtopError(f"pyvrp handles at most {MAX_TARGETS} targets (this instance has "
+                        f"{instance.n})")
+    pyvrp = _pyvrp()
+    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+
+    data = problem_data(instance)
+    criteria = []
+    if time_limit is not None:
+        criteria.append(MaxRuntime(max(0.01, time_limit - (time.perf_counter() - start))))
+    if iterations is not None or time_limit is None:
+        criteria.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
+    result = pyvrp.solve(data, MultipleCriteria(criteria), seed=seed or 0, display=False)
+    classes = [list(uavs) for _, uavs in instance.speed_classes()]
+    routes: list[list[int]] = [[] for _ in range(instance.num_uavs)]
+    if result.best.is_feasible():
+        for route in result.best.routes():
+            uav = classes[route.vehicle_type()].pop(0)
+            routes[uav] = [activity.idx + 1 for activity in route if activity.is_client()]
+    seconds = time.perf_counter() - start
+    if not result.best.is_feasible():
+        status = NO_SOLUTION
+    elif time_limit is not None and iterations is None:
+        status = TIME_LIMIT
+    else:
+        status = FEASIBLE
+    return Result.from_plan(instance, "pyvrp", routes, status, seconds=seconds,
+                            stats={"iterations": int(result.num_iterations)})
+
+
+SOLVER = Solver(
+    "pyvrp", solve_pyvrp,
+    {"iterations": Param(int, low=1, help=f"iteration limit (none: {DEFAULT_ITERATIONS} "
+                                          "without a time limit)")},
+    description="PyVRP as a prize-collecting VRP (benchmark peer; pip install 'etop[peers]')",
+)

@@ -1,0 +1,109 @@
+"""When to accept a candidate and when to stop: small objects behind two protocols.
+
+* An **acceptance criterion** ``accept(best, current, candidate, progress, rng) -> bool``;
+  ``progress`` is the share of the run's budget used, in [0, 1].
+* A **stopping criterion** ``stop(iteration, seconds, improved) -> bool`` (``improved``: the
+  last iteration found a new best), with ``progress(iteration, seconds) -> float`` telling
+  how much of its budget is used (0 for criteria without a budget).
+
+Criteria compose: :class:`AnyOf` stops at the first of its members, as PyVRP's
+``MultipleCriteria`` does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .state import SearchState
+
+
+class AcceptanceCriterion(Protocol):
+    def __call__(self, best: SearchState, current: SearchState, candidate: SearchState,
+                 progress: float, rng: np.random.Generator) -> bool: ...
+
+
+class StoppingCriterion(Protocol):
+    def __call__(self, iteration: int, seconds: float, improved: bool) -> bool: ...
+
+    def progress(self, iteration: int, seconds: float) -> float: ...
+
+
+@dataclass(frozen=True)
+class RecordToRecord:
+    """Accept a candidate better than the current state, or one whose reward is within a
+    threshold of the best: ``start_threshold`` (a share of the best reward) falling linearly
+    to 0 as the budget runs out."""
+
+    start_threshold: float = 0.02
+
+    def __call__(self, best: SearchState, current: SearchState, candidate: SearchState,
+                 progress: float, rng: np.random.Generator) -> bool:
+        if candidate.better_than(current):
+            return True
+        threshold = self.start_threshold * (1.0 - progress) * best.reward
+        return candidate.reward >= best.reward - threshold
+
+
+@dataclass(frozen=True)
+class HillClimbing:
+    """Accept only candidates at least as good as the current state."""
+
+    def __call__(self, best: SearchState, current: SearchState, candidate: SearchState,
+                 progress: float, rng: np.random.Generator) -> bool:
+        return not current.better_than(candidate)
+
+
+@dataclass(frozen=True)
+class MaxIterations:
+    iterations: int
+
+    def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
+        return iteration >= self.iterations
+
+    def progress(self, iteration: int, seconds: float) -> float:
+        return min(1.0, iteration / max(self.iterations, 1))
+
+
+@dataclass(frozen=True)
+class MaxRuntime:
+    seconds: float
+
+    def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
+        return seconds >= self.seconds
+
+    def progress(self, iteration: int, seconds: float) -> float:
+        return min(1.0, seconds / self.seconds) if self.seconds > 0 else 1.0
+
+
+@dataclass
+class NoImprovement:
+    """Stop after ``iterations`` iterations in a row without a new best."""
+
+    iterations: int
+    _since: int = field(default=0, repr=False)
+
+    def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
+        self._since = 0 if improved else self._since + 1
+        return self._since >= self.iterations
+
+    def progress(self, iteration: int, seconds: float) -> float:
+        return 0.0
+
+
+@dataclass
+class AnyOf:
+    """Stops when any member stops; its progress is the furthest member's."""
+
+    criteria: tuple
+
+    def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
+        # every member sees every iteration (NoImprovement counts them)
+        return any([criterion(iteration, seconds, improved) for criterion in self.criteria])
+
+    def progress(self, iteration: int, seconds: float) -> float:
+        return max((criterion.progress(iteration, seconds) for criterion in self.criteria),
+                   default=0.0)
+

@@ -1,0 +1,338 @@
+"""Destroy, repair and improvement operators: small named pieces behind two protocols.
+
+* A **destroy** operator ``op(data, state, rng) -> None`` removes some visited targets from
+  ``state`` in place (route times stay valid: every operator calls ``state.refresh``).
+* A **repair** operator ``op(data, state, rng) -> None`` inserts unvisited targets while
+  they fit.
+
+Both take the run's :class:`numpy.random.Generator`; any Python callable of that shape can be
+handed to :class:`~etop.heuristics.search.alns.ALNS`. The built-in ones call compiled kernels.
+:func:`improve` is the local search every candidate gets after its repair.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from . import kernels
+from .kernels import EPSILON
+from .state import SearchData, SearchState
+
+#: A destroy operator removes at most this share of the visited targets, and at most
+#: MAX_REMOVED of them.
+MAX_REMOVED_SHARE = 0.3
+MAX_REMOVED = 40
+#: Longest segment or-opt moves.
+MAX_SEGMENT = 3
+
+
+def removal_count(state: SearchState, rng: np.random.Generator) -> int:
+    """How many targets a destroy removes: uniform in 1..min(MAX_REMOVED, 30 % visited)."""
+    visited = int(state.lengths.sum())
+    if visited == 0:
+        return 0
+    top = max(1, min(MAX_REMOVED, math.ceil(MAX_REMOVED_SHARE * visited)))
+    return int(rng.integers(1, top + 1))
+
+
+# ---- compiled bodies -----------------------------------------------------------------------
+@numba.njit(cache=True)
+def _remove_targets(routes, lengths, owner, targets):
+    for j in targets:
+        k = owner[j]
+        if k >= 0:
+            kernels.remove(routes, lengths, owner, k, kernels.position_of(routes, lengths, k, j))
+
+
+@numba.njit(cache=True)
+def _worst_targets(dist, speeds, service, reward, routes, lengths, end, count, noise, rng):
+    """The ``count`` visited targets of least reward per time their removal saves."""
+    total = lengths.sum()
+    ratios = np.empty(total)
+    ids = np.empty(total, dtype=np.int64)
+    m = 0
+    for k in range(lengths.size):
+        for p in range(lengths[k]):
+            saved = kernels.removal_time(dist, speeds[k], service, routes[k], lengths[k], end,
+                                         p)
+            j = routes[k, p]
+            ratios[m] = reward[j] / max(saved, EPSILON) * (1.0 + noise * rng.random())
+            ids[m] = j
+            m += 1
+    return ids[np.argsort(ratios)[:count]]
+
+
+@numba.njit(cache=True)
+def _trim(dist, speeds, service, reward, routes, lengths, times, owner, end, limit, k):
+    """Drop from route ``k`` the target of least reward per time saved until it fits."""
+    speed = speeds[k]
+    while times[k] > limit and lengths[k] > 0:
+        worst, worst_p = np.inf, -1
+        for p in range(lengths[k]):
+            saved = kernels.removal_time(dist, speed, service, routes[k], lengths[k], end, p)
+            ratio = reward[routes[k, p]] / max(saved, EPSILON)
+            if ratio < worst:
+                worst, worst_p = ratio, p
+        kernels.remove(routes, lengths, owner, k, worst_p)
+        times[k] = kernels.route_time(dist, speed, service, routes[k], lengths[k], end)
+
+
+@numba.njit(cache=True)
+def _fill(dist, speeds, service, reward, routes, lengths, times, owner, end, limit, power,
+          noise, rng, budget):
+    """Insert unvisited targets, best ``reward / added_time ** power`` (times a random
+    factor in [1, 1 + noise) drawn once per target) first, each at its cheapest feasible
+    place, until none fits or ``budget`` insertions are done. Returns the insertions made."""
+    K = lengths.size
+    free = np.flatnonzero(owner == -1)
+    m = free.size
+    if m == 0:
+        return 0
+    cost = np.full((m, K), np.inf)
+    where = np.full((m, K), -1, dtype=np.int64)
+    factor = 1.0 + noise * rng.random(m)
+    for k in range(K):
+        slack = limit - times[k]
+        for a in range(m):
+            cost[a, k], where[a, k] = kernels.best_insertion(
+                dist, speeds[k], service, routes[k], lengths[k], end, free[a], slack)
+    done = np.zeros(m, dtype=np.bool_)
+    made = 0
+    while made < budget:
+        best, best_a, best_k = -1.0, -1, -1
+        for a in range(m):
+            if done[a]:
+                continue
+            for k in range(K):
+                if where[a, k] >= 0:
+                    score = reward[free[a]] * factor[a] / max(cost[a, k], EPSILON) ** power
+                    if score > best:
+                        best, best_a, best_k = score, a, k
+        if best_a < 0:
+            break
+        j = free[best_a]
+        kernels.insert(routes, lengths, owner, best_k, where[best_a, best_k], j)
+        times[best_k] += cost[best_a, best_k]
+        done[best_a] = True
+        made += 1
+        slack = limit - times[best_k]
+        for a in range(m):
+            if not done[a]:
+                cost[a, best_k], where[a, best_k] = kernels.best_insertion(
+                    dist, speeds[best_k], service, routes[best_k], lengths[best_k], end,
+                    free[a], slack)
+    return made
+
+
+@numba.njit(cache=True)
+def _shorten_all(dist, speeds, service, routes, lengths, times, end, max_segment):
+    for k in range(lengths.size):
+        kernels.shorten_route(dist, routes[k], lengths[k], end, max_segment)
+        times[k] = kernels.route_time(dist, speeds[k], service, routes[k], lengths[k], end)
+
+
+@numba.njit(cache=True)
+def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, limit):
+    """Move a target to another UAV's route next to one of its nearest targets (or first in an
+    empty route) when that lowers the total time; first improvement, repeated. Returns the
+    moves made."""
+    K = lengths.size
+    moves = 0
+    improved = True
+    while improved:
+        improved = False
+        for a in range(K):
+            p = 0
+            while p < lengths[a]:
+                j = routes[a, p]
+                saved = kernels.removal_time(dist, speeds[a], service, routes[a], lengths[a],
+                                             end, p)
+                best, best_b, best_pos = saved - EPSILON, -1, -1
+                for g in range(near.shape[1] + 1):
+                    if g < near.shape[1]:
+                        b = owner[near[j, g]]
+                        if b < 0 or b == a:
+                            continue
+                        q = kernels.position_of(routes, lengths, b, near[j, g])
+                        candidates = (q, q + 1)
+                    else:
+                        b = -1  # an empty route of any UAV
+                        for c in range(K):
+                            if lengths[c] == 0 and c != a:
+                                b = c
+                                break
+                        if b < 0:
+                            continue
+                        candidates = (0, 0)
+                    for pos in candidates:
+                        added = kernels.insertion_time(dist, speeds[b], service, routes[b],
+                                                       lengths[b], end, j, pos)
+                        if added < best and times[b] + added <= limit:
+                            best, best_b, best_pos = added, b, pos
+                if best_b >= 0:
+                    kernels.remove(routes, lengths, owner, a, p)
+                    kernels.insert(routes, lengths, owner, best_b, best_pos, j)
+                    for k in (a, best_b):
+                        times[k] = kernels.route_time(dist, speeds[k], service, routes[k],
+                                                      lengths[k], end)
+                    moves += 1
+                    improved = True
+                else:
+                    p += 1
+    return moves
+
+
+@numba.njit(cache=True)
+def _replace(dist, speeds, service, reward, near, routes, lengths, times, owner, end, limit):
+    """Let an unvisited target take the place of a visited one of less reward (or of equal
+    reward when that saves time) in the same route, where it fits; first improvement,
+    repeated. Returns the replacements made."""
+    made = 0
+    improved = True
+    while improved:
+        improved = False
+        for k in range(lengths.size):
+            p = 0
+            while p < lengths[k]:
+                i = routes[k, p]
+                base = times[k] - kernels.removal_time(dist, speeds[k], service, routes[k],
+                                                      lengths[k], end, p)
+                swapped = False
+                for g in range(near.shape[1]):
+                    j = near[i, g]
+                    if owner[j] != -1 or reward[j] < reward[i]:
+                        continue
+                    kernels.remove(routes, lengths, owner, k, p)
+                    added, pos = kernels.best_insertion(dist, speeds[k], service, routes[k],
+                                                        lengths[k], end, j, limit - base)
+                    gain = reward[j] > reward[i] or base + added < times[k] - EPSILON
+                    if pos >= 0 and gain:
+                        kernels.insert(routes, lengths, owner, k, pos, j)
+                        times[k] = base + added
+                        made += 1
+                        swapped = improved = True
+                        break
+                    kernels.insert(routes, lengths, owner, k, p, i)
+                if not swapped:
+                    p += 1
+    return made
+
+
+# ---- destroy operators ---------------------------------------------------------------------
+def random_removal(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Remove a random handful of visited targets."""
+    visited = np.flatnonzero(state.owner >= 0)
+    count = removal_count(state, rng)
+    _remove_targets(state.routes, state.lengths, state.owner,
+                    rng.choice(visited, size=count, replace=False) if count else visited[:0])
+    state.refresh(data)
+
+
+def related_removal(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Remove a random visited target and the visited targets nearest to it (a region)."""
+    visited = np.flatnonzero(state.owner >= 0)
+    count = removal_count(state, rng)
+    if count:
+        seed = visited[rng.integers(visited.size)]
+        order = np.argsort(data.dist[seed, visited], kind="stable")
+        _remove_targets(state.routes, state.lengths, state.owner, visited[order[:count]])
+    state.refresh(data)
+
+
+def segment_removal(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Remove a run of consecutive targets from one route (the whole route when short)."""
+    used = np.flatnonzero(state.lengths > 0)
+    count = removal_count(state, rng)
+    if count:
+        k = int(used[rng.integers(used.size)])
+        length = int(state.lengths[k])
+        count = min(count, length)
+        start = int(rng.integers(0, length - count + 1))
+        _remove_targets(state.routes, state.lengths, state.owner,
+                        state.routes[k, start:start + count].copy())
+    state.refresh(data)
+
+
+def worst_removal(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Remove the targets that bring the least reward per time they cost (with noise)."""
+    count = removal_count(state, rng)
+    if count:
+        worst = _worst_targets(data.dist, data.speeds, data.service, data.reward, state.routes,
+                               state.lengths, data.end, count, 0.5, rng)
+        _remove_targets(state.routes, state.lengths, state.owner, worst)
+    state.refresh(data)
+
+
+def route_exchange(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Swap the routes of two UAVs of different speeds; the slower one drops its least
+    rewarding targets until its route fits again (the faster one gains room). Without two
+    speeds, a segment removal."""
+    a = int(rng.integers(state.lengths.size))
+    others = np.flatnonzero(data.speeds != data.speeds[a])
+    if others.size == 0:
+        return segment_removal(data, state, rng)
+    b = int(others[rng.integers(others.size)])
+    state.routes[[a, b]] = state.routes[[b, a]]
+    state.lengths[[a, b]] = state.lengths[[b, a]]
+    for k in (a, b):
+        state.owner[state.routes[k, : state.lengths[k]]] = k
+    state.refresh(data)
+    for k in (a, b):
+        _trim(data.dist, data.speeds, data.service, data.reward, state.routes, state.lengths,
+              state.times, state.owner, data.end, data.limit, k)
+    state.refresh(data)
+
+
+DESTROY_OPERATORS = (random_removal, related_removal, segment_removal, worst_removal,
+                     route_exchange)
+
+
+# ---- repair operators ----------------------------------------------------------------------
+def _repair(data: SearchData, state: SearchState, rng: np.random.Generator, power: float,
+            noise: float) -> None:
+    _fill(data.dist, data.speeds, data.service, data.reward, state.routes, state.lengths,
+          state.times, state.owner, data.end, data.limit, power, noise, rng, 1 << 62)
+    state.refresh(data)
+
+
+def ratio_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Insert by reward per added time, best first (noise 0.2)."""
+    _repair(data, state, rng, 1.0, 0.2)
+
+
+def cheap_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Insert by reward per squared added time: nearby targets first (noise 0.2)."""
+    _repair(data, state, rng, 2.0, 0.2)
+
+
+def reward_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Insert the most rewarding targets first, wherever they fit (noise 0.3)."""
+    _repair(data, state, rng, 0.1, 0.3)
+
+
+REPAIR_OPERATORS = (ratio_insertion, cheap_insertion, reward_insertion)
+
+
+# ---- local search --------------------------------------------------------------------------
+def improve(data: SearchData, state: SearchState, rng: np.random.Generator,
+            rounds: int = 3) -> None:
+    """Shorten every route (2-opt, or-opt), move targets between UAVs where that saves time,
+    let unvisited targets replace visited ones of less reward, and insert whatever now fits;
+    repeated while a round gains reward (at most ``rounds`` rounds)."""
+    arrays = (state.routes, state.lengths, state.times, state.owner)
+    for _ in range(rounds):
+        before = state.reward
+        _shorten_all(data.dist, data.speeds, data.service, state.routes, state.lengths,
+                     state.times, data.end, MAX_SEGMENT)
+        _relocate(data.dist, data.speeds, data.service, data.near, *arrays, data.end,
+                  data.limit)
+        _replace(data.dist, data.speeds, data.service, data.reward, data.near, *arrays,
+                 data.end, data.limit)
+        _fill(data.dist, data.speeds, data.service, data.reward, *arrays, data.end,
+              data.limit, 1.0, 0.0, rng, 1 << 62)
+        state.refresh(data)
+        if state.reward <= before + EPSILON:
+            break

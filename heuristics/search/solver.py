@@ -1,0 +1,99 @@
+"""``alns`` (also registered as ``best``): etop's state-of-the-art heuristic.
+
+An adaptive large neighbourhood search (:class:`.alns.ALNS`) over the operators of
+:mod:`.operators`: five destroy operators (random, related/regional, route segment, worst
+reward per time, route exchange between speed classes), three insertion repairs, and a local
+search (2-opt, or-opt, relocation between UAVs, replacing a visited target by an unvisited
+one of more reward) on every candidate, accepted by record-to-record travel. The first state
+is the best-ratio insertion plan (or ``warm_start``) after the local search.
+
+Stopping: ``time_limit`` (seconds) and/or ``iterations``; without either the search stops
+after :data:`DEFAULT_ITERATIONS` iterations. A given seed and iteration limit reproduce a
+run exactly; a run cut by the clock ends where the clock cut it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from etop.generator import generate
+from etop.instance import Instance
+from etop.plan import as_plan
+from etop.result import FEASIBLE, TIME_LIMIT, Result
+from etop.solvers import Param, Solver
+
+from .alns import ALNS
+from .criteria import AnyOf, MaxIterations, MaxRuntime, RecordToRecord
+from .operators import DESTROY_OPERATORS, REPAIR_OPERATORS, improve, ratio_insertion
+from .recombine import RoutePool
+from .state import SearchData, SearchState
+
+#: Iterations of a run given neither a time limit nor an iteration limit.
+DEFAULT_ITERATIONS = 5000
+#: Most of a time-limited run's budget one recombination MIP may take.
+RECOMBINE_SHARE = 0.1
+
+
+def solve_alns(instance: Instance, *, seed: int | None = None,
+               time_limit: float | None = None, iterations: int | None = None,
+               start_threshold: float = 0.1, restart_after: int = 2000,
+               recombine: bool = True, warm_start: object = None) -> Result:
+    """Run the ALNS; see the module docstring. ``warm_start`` is a feasible plan."""
+    start = time.perf_counter()
+    deadline = None if time_limit is None else start + time_limit
+    rng = np.random.default_rng(seed)
+    data = SearchData.from_instance(instance)
+    if warm_start is not None:
+        initial = SearchState.from_routes(data, as_plan(warm_start))
+    else:
+        initial = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
+        ratio_insertion(data, initial, rng)
+    improve(data, initial, rng)
+    limits = []
+    if iterations is not None or time_limit is None:
+        limits.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
+    if time_limit is not None:
+        limits.append(MaxRuntime(max(0.0, deadline - time.perf_counter())))
+    search = ALNS(DESTROY_OPERATORS, REPAIR_OPERATORS, improve, restart_after=restart_after)
+    pool = RoutePool(data) if recombine else None
+    share = None if time_limit is None else RECOMBINE_SHARE * time_limit
+    setup = time.perf_counter() - start
+    outcome = search.iterate(data, initial, RecordToRecord(start_threshold),
+                             AnyOf(tuple(limits)), rng, deadline, pool, share)
+    history = [[setup + seconds, reward] for seconds, reward in outcome.history]
+    clock_stopped = outcome.stopped_by_clock or (
+        time_limit is not None and time.perf_counter() >= deadline)
+    return Result.from_plan(instance, "alns", outcome.best.plan(),
+                            TIME_LIMIT if clock_stopped else FEASIBLE, history=history,
+                            stats={"iterations": outcome.iterations,
+                                   "recombinations": outcome.recombinations},
+                            seconds=time.perf_counter() - start)
+
+
+def _warm_up() -> None:
+    """Compile the kernels on a tiny instance, with and without an end point."""
+    tiny = generate("small", 0, num_targets=6, num_uavs=2)
+    solve_alns(tiny, seed=0, iterations=20)
+    solve_alns(tiny.replace(end=(1.0, 1.0)), seed=0, iterations=20)
+
+
+SOLVER = Solver(
+    "alns", solve_alns,
+    {
+        "iterations": Param(int, low=0,
+                            help=f"iteration limit (none: {DEFAULT_ITERATIONS} without a "
+                            "time limit, else none)"),
+        "start_threshold": Param(float, low=0.0, high=1.0,
+                                 help="record-to-record threshold at the start, a share of "
+                                 "the best reward"),
+        "restart_after": Param(int, low=1,
+                               help="iterations without a new best before going back to it"),
+        "recombine": Param(bool, help="pack the best plan from the routes seen, at 50 % "
+                           "and 90 % of the budget (HiGHS)"),
+        "warm_start": Param(object, help="a feasible plan to start from (Python only)"),
+    },
+    description="adaptive large neighbourhood search (etop's best heuristic)",
+    warm_up=_warm_up,
+)

@@ -1,0 +1,130 @@
+"""The search's view of an instance (:class:`SearchData`) and of a plan (:class:`SearchState`).
+
+Vertex ids are the instance's: 0 the depot, 1..n the targets, n + 1 the end point if any.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from etop.instance import Instance
+from etop.plan import Plan
+
+from . import kernels
+
+#: Nearest targets kept per vertex for the granular neighbourhoods.
+NEIGHBOURS = 16
+
+
+@dataclass(frozen=True)
+class SearchData:
+    """Arrays the compiled operators read; built once per run by :meth:`from_instance`.
+
+    ``dist`` (V, V) distances; ``speeds`` (K,); ``service``/``reward`` (V,) with 0 for the
+    depot and the end point; ``end`` the end vertex or -1; ``limit`` the largest feasible
+    route time (the evaluator's T_max plus tolerance); ``near`` (V, G) each vertex's nearest
+    targets, nearest first; ``uav_class`` (K,) each UAV's speed class, an index into
+    ``class_speeds`` (classes in order of first appearance).
+    """
+
+    dist: np.ndarray
+    speeds: np.ndarray
+    uav_class: np.ndarray
+    class_speeds: np.ndarray
+    service: np.ndarray
+    reward: np.ndarray
+    end: int
+    limit: float
+    near: np.ndarray
+
+    @classmethod
+    def from_instance(cls, instance: Instance, neighbours: int = NEIGHBOURS) -> SearchData:
+        n = instance.n
+        dist = np.ascontiguousarray(instance.dist)
+        count = max(1, min(neighbours, n - 1))
+        targets = dist[:, 1 : n + 1]
+        if n > 1:
+            order = np.argpartition(targets, count, axis=1)[:, : count + 1]
+            # sort the kept few by distance and drop each target itself
+            keyed = np.take_along_axis(targets, order, axis=1)
+            order = np.take_along_axis(order, np.argsort(keyed, axis=1), axis=1) + 1
+            near = np.empty((dist.shape[0], count), dtype=np.int64)
+            for v in range(dist.shape[0]):
+                row = order[v][order[v] != v]
+                near[v] = row[:count]
+        else:
+            near = np.ones((dist.shape[0], 1), dtype=np.int64)
+        classes = instance.speed_classes()
+        uav_class = np.empty(instance.num_uavs, dtype=np.int64)
+        for c, (_, uavs) in enumerate(classes):
+            uav_class[uavs] = c
+        return cls(dist=dist, speeds=np.ascontiguousarray(instance.speeds, dtype=np.float64),
+                   uav_class=uav_class,
+                   class_speeds=np.array([speed for speed, _ in classes]),
+                   service=np.ascontiguousarray(instance.service_with_depot),
+                   reward=np.ascontiguousarray(instance.reward_with_depot),
+                   end=n + 1 if instance.end is not None else -1,
+                   limit=instance.tmax + instance.tolerance, near=near)
+
+    @property
+    def num_uavs(self) -> int:
+        return int(self.speeds.size)
+
+    @property
+    def num_targets(self) -> int:
+        return int(self.reward.size - 1 - (self.end >= 0))
+
+
+class SearchState:
+    """A plan in array form (see :mod:`.kernels`); ``copy`` is cheap, operators work in place.
+
+    ``reward`` and ``total_time`` are recomputed by :meth:`refresh` after a change.
+    """
+
+    __slots__ = ("routes", "lengths", "times", "owner", "reward", "total_time")
+
+    def __init__(self, routes: np.ndarray, lengths: np.ndarray, times: np.ndarray,
+                 owner: np.ndarray, reward: float = 0.0, total_time: float = 0.0) -> None:
+        self.routes, self.lengths, self.times, self.owner = routes, lengths, times, owner
+        self.reward, self.total_time = reward, total_time
+
+    @classmethod
+    def from_routes(cls, data: SearchData, routes: Plan | list) -> SearchState:
+        """The state of a plan (target ids 1..n per UAV); the caller vouches for its validity."""
+        K, n = data.num_uavs, data.num_targets
+        state = cls(np.zeros((K, max(n, 1)), dtype=np.int64), np.zeros(K, dtype=np.int64),
+                    np.zeros(K), np.full(data.reward.size, -1, dtype=np.int64))
+        state.owner[0] = -2
+        if data.end >= 0:
+            state.owner[data.end] = -2
+        for k, route in enumerate(routes.routes if isinstance(routes, Plan) else routes):
+            state.routes[k, : len(route)] = route
+            state.lengths[k] = len(route)
+            state.owner[np.asarray(route, dtype=np.int64)] = k
+        state.refresh(data)
+        return state
+
+    def refresh(self, data: SearchData) -> SearchState:
+        """Recompute route times, reward and total time from the routes."""
+        kernels.all_route_times(data.dist, data.speeds, data.service, self.routes,
+                                self.lengths, data.end, self.times)
+        self.reward = float(data.reward[self.owner >= 0].sum())
+        self.total_time = float(self.times.sum())
+        return self
+
+    def copy(self) -> SearchState:
+        return SearchState(self.routes.copy(), self.lengths.copy(), self.times.copy(),
+                           self.owner.copy(), self.reward, self.total_time)
+
+    def better_than(self, other: SearchState) -> bool:
+        """More reward, or as much in less total time (time is what later inserts need)."""
+        if self.reward > other.reward + kernels.EPSILON:
+            return True
+        return (self.reward > other.reward - kernels.EPSILON
+                and self.total_time < other.total_time - kernels.EPSILON)
+
+    def plan(self) -> Plan:
+        return Plan([tuple(int(t) for t in self.routes[k, : self.lengths[k]])
+                     for k in range(self.lengths.size)])

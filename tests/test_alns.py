@@ -1,0 +1,191 @@
+"""The ALNS (``alns`` / ``best``): optimal on tiny instances, consistent operators, exact
+reproduction, time limits, pluggable parts, and the PyVRP peer it is measured against."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from oracle import brute_force_optimum, random_tiny_instance
+
+import etop
+from etop.heuristics.search import ALNS, SearchData, SearchState, criteria, operators
+from etop.heuristics.search.recombine import RoutePool
+
+
+def tiny_instances(count, seed):
+    rng = np.random.default_rng(seed)
+    return [random_tiny_instance(rng, name=f"tiny-{i}") for i in range(count)]
+
+
+def with_end_point(instance):
+    return instance.replace(end=(10.0, -5.0), tmax=instance.tmax * 1.5)
+
+
+@pytest.mark.parametrize("end_point", [False, True])
+def test_tiny_instances_are_solved_to_the_brute_force_optimum(end_point):
+    for index, instance in enumerate(tiny_instances(30, seed=21)):
+        if end_point:
+            instance = with_end_point(instance)
+        optimum, _ = brute_force_optimum(instance)
+        result = etop.solve(instance, "best", seed=index, iterations=300)
+        assert etop.evaluate(instance, result.routes).feasible
+        assert result.reward == pytest.approx(optimum), instance.name
+
+
+def _check_consistent(data: SearchData, state: SearchState) -> None:
+    """owner, lengths and times agree with the routes; every route fits; no target twice."""
+    served = np.concatenate([state.routes[k, : state.lengths[k]]
+                             for k in range(state.lengths.size)])
+    assert served.size == np.unique(served).size
+    for k in range(state.lengths.size):
+        route = state.routes[k, : state.lengths[k]]
+        assert (state.owner[route] == k).all()
+    assert (state.owner >= 0).sum() == served.size
+    plan = state.plan()
+    instance_times = [etop.route_time(INSTANCE, k, list(route))
+                      for k, route in enumerate(plan.routes)]
+    assert state.times == pytest.approx(instance_times, rel=1e-12, abs=1e-9)
+    assert (state.times <= data.limit).all()
+    assert state.reward == pytest.approx(etop.evaluate(INSTANCE, plan).reward)
+
+
+INSTANCE = etop.suite_instance("medium-tight-03")
+
+
+@pytest.mark.parametrize("operator", [*operators.DESTROY_OPERATORS, *operators.REPAIR_OPERATORS,
+                                      operators.improve], ids=lambda op: op.__name__)
+def test_every_operator_keeps_the_state_consistent(operator):
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(5)
+    state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+    operators.ratio_insertion(data, state, rng)
+    for _ in range(30):
+        before = state.reward
+        operator(data, state, rng)
+        _check_consistent(data, state)
+        if operator in operators.DESTROY_OPERATORS:
+            assert state.reward <= before
+            operators.ratio_insertion(data, state, rng)
+        elif operator is not operators.improve:
+            assert state.reward >= before
+            operators.random_removal(data, state, rng)
+
+
+def test_improve_never_loses_reward_and_removes_time_when_it_can():
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(1)
+    state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+    operators.reward_insertion(data, state, rng)
+    before = state.copy()
+    operators.improve(data, state, rng)
+    assert state.reward >= before.reward
+    assert state.better_than(before)
+
+
+def test_a_seed_and_an_iteration_limit_reproduce_a_run_exactly():
+    instance = etop.suite_instance("large-tight-02")
+    first = etop.solve(instance, "alns", seed=3, iterations=150)
+    again = etop.solve(instance, "alns", seed=3, iterations=150)
+    assert first.routes == again.routes and first.reward == again.reward
+    assert [r for _, r in first.history] == [r for _, r in again.history]
+    other = etop.solve(instance, "alns", seed=4, iterations=150)
+    assert other.routes != first.routes
+
+
+def test_history_is_the_best_reward_so_far_and_ends_at_the_result():
+    result = etop.solve(etop.suite_instance("small-02"), "best", seed=0, iterations=400)
+    rewards = [reward for _, reward in result.history]
+    assert rewards == sorted(rewards)
+    assert rewards[-1] == result.reward
+    assert result.stats["iterations"] == 400
+
+
+def test_it_finds_the_proven_optima_of_the_small_suite():
+    """The exact solver proves each optimum; the search, 3000 iterations and one seed per
+    instance, must reach at least 9 of the 10 (the issue's bar for the median seed)."""
+    reached = 0
+    for index, instance in enumerate(etop.suite("small")):
+        proof = etop.solve(instance, "exact", time_limit=30)
+        assert proof.status == "optimal"
+        result = etop.solve(instance, "best", seed=index, iterations=3000)
+        assert result.reward <= proof.reward
+        reached += result.reward == proof.reward
+    assert reached >= 9
+
+
+@pytest.mark.parametrize("limit", [0.3, 1.0])
+def test_the_time_limit_holds(limit):
+    instance = etop.generate("large", 7, num_targets=300, num_uavs=30, map_size=30000)
+    solver = etop.get_solver("best")
+    etop.solve(etop.generate("small", 0, num_targets=5), "best", iterations=5)  # warm-up
+    start = time.perf_counter()
+    result = solver(instance, seed=0, time_limit=limit)
+    wall = time.perf_counter() - start
+    assert result.status == "time_limit"
+    assert wall <= limit + max(1.0, 0.05 * limit)
+    assert etop.evaluate(instance, result.routes).feasible and result.reward > 0
+
+
+def test_a_warm_start_is_never_lost():
+    instance = etop.suite_instance("medium-tight-01")
+    warm = etop.solve(instance, "best", seed=1, iterations=500)
+    result = etop.solve(instance, "best", seed=2, iterations=1, warm_start=warm.routes)
+    assert result.reward >= warm.reward
+
+
+def test_recombination_packs_at_least_the_incumbent():
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(0)
+    pool = RoutePool(data)
+    best = None
+    for _ in range(20):
+        state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+        operators.reward_insertion(data, state, rng)
+        pool.collect(state)
+        if best is None or state.better_than(best):
+            best = state
+    worse = best.copy()
+    operators.random_removal(data, worse, rng)
+    packed = pool.recombine(worse, 10.0)
+    assert packed is not None and packed.reward >= best.reward
+    _check_consistent(data, packed)
+
+
+def test_a_researcher_recombines_the_parts_from_python():
+    calls = []
+
+    def drop_first(data, state, rng):
+        calls.append(state.reward)
+        used = np.flatnonzero(state.lengths > 0)
+        if used.size:
+            operators._remove_targets(state.routes, state.lengths, state.owner,
+                                      state.routes[used[0], :1].copy())
+        state.refresh(data)
+
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(0)
+    state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+    search = ALNS([drop_first], [operators.ratio_insertion])
+    outcome = search.iterate(data, state, criteria.HillClimbing(), criteria.MaxIterations(25),
+                             rng)
+    assert len(calls) == 25 and outcome.iterations == 25
+    _check_consistent(data, outcome.best)
+    assert outcome.best.reward > 0
+
+
+def test_stopping_criteria_compose():
+    stop = criteria.AnyOf((criteria.MaxIterations(100), criteria.NoImprovement(3)))
+    assert [stop(i, 0.0, False) for i in range(3)] == [False, False, True]
+    assert stop.progress(50, 0.0) == 0.5
+    assert criteria.MaxRuntime(2.0).progress(0, 1.0) == 0.5
+
+
+def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances():
+    pytest.importorskip("pyvrp")
+    for index, instance in enumerate(tiny_instances(8, seed=3)):
+        optimum, _ = brute_force_optimum(instance)
+        result = etop.solve(instance, "pyvrp", seed=index, iterations=300)
+        assert etop.evaluate(instance, result.routes).feasible
+        assert 0.8 * optimum - 1e-9 <= result.reward <= optimum + 1e-9
