@@ -18,7 +18,7 @@ from etop import cli_batch
 from etop.cli_process import EXIT_TERMINATED, Terminated, command_process
 from etop.errors import EtopError
 from etop.evaluate import Evaluation, evaluate
-from etop.generator import generate
+from etop.generator import SCALES, generate
 from etop.instance import Instance
 from etop.io import (
     check_output_file,
@@ -229,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("generate", help="generate a random instance (paper's distributions)")
-    p.add_argument("--scale", default="small", help="small, medium or large (default small)")
+    p.add_argument("--scale", default="small", help=f"{', '.join(SCALES)} (default small)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--uavs", type=int, help="override the number of UAVs K")
     p.add_argument("--targets", type=int, help="override the number of targets n")

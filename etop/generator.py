@@ -21,7 +21,14 @@ plan must leave reward uncollected (the best known plans leave at least 1.7 % of
 medium-tight and 8.5 % on large-tight), while every target stays reachable alone by some UAV
 except on medium-tight-00. At 0.7 (medium) and 0.6 (large) the bound still equalled the total
 on 3/10 and 6/10 instances.
+
+Scale studies go beyond the paper with ``xl`` (30 UAVs, 300 targets, M = 30000) and ``xxl``
+(50 UAVs, 1000 targets, M = 50000): the paper's map grows as 1000 x K, and T_max = M / 15 as
+in the paper. With that T_max the ``best`` heuristic collects every target of xl and xxl
+instances within 3 s, so ``xl-tight`` and ``xxl-tight`` halve T_max as large-tight does (then
+it collects about 85 % and 67 % of the total reward of an xl and an xxl instance).
 """
+
 
 from __future__ import annotations
 
@@ -50,12 +57,15 @@ SCALES: dict[str, Scale] = {
     "small": Scale(5, 30, 5000),
     "medium": Scale(10, 60, 10000),
     "large": Scale(15, 90, 15000),
+    # Scale studies beyond the paper: its map grows as 1000 x K and T_max stays M / 15.
+    "xl": Scale(30, 300, 30000),
+    "xxl": Scale(50, 1000, 50000),
 }
 
 SPEED_CHOICES = (10.0, 15.0, 30.0)
 
 #: Seed of instance ``<scale>-00``; instance i uses base + i.
-SUITE_SEED_BASE = {"small": 1000, "medium": 2000, "large": 3000}
+SUITE_SEED_BASE = {"small": 1000, "medium": 2000, "large": 3000, "xl": 4000, "xxl": 5000}
 
 SUITE_SIZE = 10
 
@@ -106,6 +116,8 @@ GENERATED_SUITES: dict[str, GeneratedSuite] = {
                                    tmax_factor=0.6),
     "large-tight": GeneratedSuite("large-tight", "large", SUITE_SEED_BASE["large"],
                                   tmax_factor=0.5),
+    "xl-tight": GeneratedSuite("xl-tight", "xl", SUITE_SEED_BASE["xl"], tmax_factor=0.5),
+    "xxl-tight": GeneratedSuite("xxl-tight", "xxl", SUITE_SEED_BASE["xxl"], tmax_factor=0.5),
 }
 
 
@@ -136,7 +148,7 @@ def _real(value: float | None, what: str) -> float | None:
 def generate(scale: str = "small", seed: int | None = 0, *, num_uavs: int | None = None,
              num_targets: int | None = None, map_size: float | None = None,
              tmax: float | None = None, name: str | None = None) -> Instance:
-    """One random instance of ``scale`` ("small", "medium", "large"), any field overridable.
+    """One random instance of ``scale`` (a key of :data:`SCALES`), any field overridable.
 
     ``tmax`` defaults to ``map_size / 15``. Raises :class:`EtopError`, before anything is
     allocated, for an unknown scale, a non-integer count, ``num_uavs`` outside 1..MAX_UAVS,

@@ -189,3 +189,10 @@ def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances():
         result = etop.solve(instance, "pyvrp", seed=index, iterations=300)
         assert etop.evaluate(instance, result.routes).feasible
         assert 0.8 * optimum - 1e-9 <= result.reward <= optimum + 1e-9
+
+
+def test_the_scale_study_suites_follow_the_paper_rule():
+    xl, xxl = etop.suite_instance("xl-03"), etop.suite_instance("xxl-tight-00")
+    assert (xl.num_uavs, xl.n, xl.tmax) == (30, 300, pytest.approx(30000 / 15))
+    assert (xxl.num_uavs, xxl.n, xxl.tmax) == (50, 1000, pytest.approx(50000 / 15 * 0.5))
+    assert [i.name for i in etop.suite("xl-tight")][-1] == "xl-tight-09"
