@@ -34,8 +34,10 @@ def test_tiny_instances_are_solved_to_the_brute_force_optimum(end_point):
         assert result.reward == pytest.approx(optimum), instance.name
 
 
-def _check_consistent(data: SearchData, state: SearchState) -> None:
-    """owner, lengths and times agree with the routes; every route fits; no target twice."""
+def _check_consistent(data: SearchData, state: SearchState, instance=None) -> None:
+    """owner, lengths and times agree with the routes; every route fits; no target twice
+    (``instance`` defaults to INSTANCE)."""
+    instance = INSTANCE if instance is None else instance
     served = np.concatenate([state.routes[k, : state.lengths[k]]
                              for k in range(state.lengths.size)])
     assert served.size == np.unique(served).size
@@ -44,11 +46,11 @@ def _check_consistent(data: SearchData, state: SearchState) -> None:
         assert (state.owner[route] == k).all()
     assert (state.owner >= 0).sum() == served.size
     plan = state.plan()
-    instance_times = [etop.route_time(INSTANCE, k, list(route))
+    instance_times = [etop.route_time(instance, k, list(route))
                       for k, route in enumerate(plan.routes)]
     assert state.times == pytest.approx(instance_times, rel=1e-12, abs=1e-9)
     assert (state.times <= data.limit).all()
-    assert state.reward == pytest.approx(etop.evaluate(INSTANCE, plan).reward)
+    assert state.reward == pytest.approx(etop.evaluate(instance, plan).reward)
 
 
 INSTANCE = etop.suite_instance("medium-tight-03")
@@ -71,6 +73,22 @@ def test_every_operator_keeps_the_state_consistent(operator):
         elif operator is not operators.improve:
             assert state.reward >= before
             operators.random_removal(data, state, rng)
+
+
+def test_granular_insertion_on_a_large_instance_keeps_the_state_consistent():
+    large = etop.generate("large", 3, num_targets=operators.GRANULAR_ABOVE + 100,
+                          num_uavs=20, map_size=30000)
+    data = SearchData.from_instance(large)
+    rng = np.random.default_rng(2)
+    state = SearchState.from_routes(data, [[] for _ in range(large.num_uavs)])
+    operators.ratio_insertion(data, state, rng)
+    _check_consistent(data, state, large)
+    assert state.reward >= 0.9 * etop.solve(large, "greedy").reward
+    for _ in range(5):
+        operators.related_removal(data, state, rng)
+        operators.cheap_insertion(data, state, rng)
+        operators.improve(data, state, rng)
+        _check_consistent(data, state, large)
 
 
 def test_improve_never_loses_reward_and_removes_time_when_it_can():
@@ -103,13 +121,13 @@ def test_history_is_the_best_reward_so_far_and_ends_at_the_result():
 
 
 def test_it_finds_the_proven_optima_of_the_small_suite():
-    """The exact solver proves each optimum; the search, 3000 iterations and one seed per
-    instance, must reach at least 9 of the 10 (the issue's bar for the median seed)."""
+    """The exact solver proves each optimum; the search, at its default 5000 iterations and
+    one seed per instance, must reach at least 9 of the 10 (the bar for the median seed)."""
     reached = 0
     for index, instance in enumerate(etop.suite("small")):
         proof = etop.solve(instance, "exact", time_limit=30)
         assert proof.status == "optimal"
-        result = etop.solve(instance, "best", seed=index, iterations=3000)
+        result = etop.solve(instance, "best", seed=index)
         assert result.reward <= proof.reward
         reached += result.reward == proof.reward
     assert reached >= 9

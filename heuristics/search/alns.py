@@ -95,6 +95,7 @@ class ALNS:
             candidate = current.copy()
             self.destroy[d](data, candidate, rng)
             self.repair[r](data, candidate, rng)
+            candidate.touch_changes(current)
             if self.improve is not None:
                 self.improve(data, candidate, rng)
             if pool is not None:

@@ -27,6 +27,11 @@ MAX_REMOVED_SHARE = 0.3
 MAX_REMOVED = 40
 #: Longest segment or-opt moves.
 MAX_SEGMENT = 3
+#: Above this many targets insertion looks only at granular places (next to a target's
+#: nearest visited targets, or first in an empty route) instead of every place.
+GRANULAR_ABOVE = 500
+#: An insertion budget that never binds.
+UNLIMITED = 1 << 62
 
 
 def removal_count(state: SearchState, rng: np.random.Generator) -> int:
@@ -99,51 +104,157 @@ def _fill(dist, speeds, service, reward, routes, lengths, times, owner, end, lim
         for a in range(m):
             cost[a, k], where[a, k] = kernels.best_insertion(
                 dist, speeds[k], service, routes[k], lengths[k], end, free[a], slack)
+    # score[a, k]: what inserting free[a] into route k is worth; top[a]: its best route
+    score = np.full((m, K), -1.0)
+    for a in range(m):
+        for k in range(K):
+            if where[a, k] >= 0:
+                score[a, k] = reward[free[a]] * factor[a] / max(cost[a, k], EPSILON) ** power
+    top = np.empty(m, dtype=np.int64)
+    for a in range(m):
+        top[a] = np.argmax(score[a])
     done = np.zeros(m, dtype=np.bool_)
     made = 0
     while made < budget:
-        best, best_a, best_k = -1.0, -1, -1
+        best, best_a = -1.0, -1
+        for a in range(m):
+            if not done[a] and score[a, top[a]] > best:
+                best, best_a = score[a, top[a]], a
+        if best_a < 0:
+            break
+        j, k = free[best_a], top[best_a]
+        kernels.insert(routes, lengths, owner, k, where[best_a, k], j)
+        times[k] += cost[best_a, k]
+        done[best_a] = True
+        made += 1
+        slack = limit - times[k]
         for a in range(m):
             if done[a]:
                 continue
-            for k in range(K):
-                if where[a, k] >= 0:
-                    score = reward[free[a]] * factor[a] / max(cost[a, k], EPSILON) ** power
-                    if score > best:
-                        best, best_a, best_k = score, a, k
-        if best_a < 0:
-            break
-        j = free[best_a]
-        kernels.insert(routes, lengths, owner, best_k, where[best_a, best_k], j)
-        times[best_k] += cost[best_a, best_k]
-        done[best_a] = True
-        made += 1
-        slack = limit - times[best_k]
-        for a in range(m):
-            if not done[a]:
-                cost[a, best_k], where[a, best_k] = kernels.best_insertion(
-                    dist, speeds[best_k], service, routes[best_k], lengths[best_k], end,
-                    free[a], slack)
+            cost[a, k], where[a, k] = kernels.best_insertion(
+                dist, speeds[k], service, routes[k], lengths[k], end, free[a], slack)
+            score[a, k] = (reward[free[a]] * factor[a] / max(cost[a, k], EPSILON) ** power
+                           if where[a, k] >= 0 else -1.0)
+            if top[a] == k:
+                top[a] = np.argmax(score[a])  # route k may have lost its place as the best
+            elif score[a, k] > score[a, top[a]]:
+                top[a] = k
     return made
 
 
 @numba.njit(cache=True)
-def _shorten_all(dist, speeds, service, routes, lengths, times, end, max_segment):
+def _granular_best(dist, speeds, service, reward, near, uav_class, routes, lengths, times,
+                   owner, position, end, limit, power, j, factor):
+    """Best (score, route, position) for free target ``j`` among the granular places: next
+    to each of its nearest targets that is visited (before or after it), and first in one
+    empty route of each speed class. Score -1 when none fits."""
+    best, best_k, best_pos = -1.0, -1, -1
+    seen_class = np.zeros(uav_class.max() + 1, dtype=np.bool_)
+    for g in range(near.shape[1] + lengths.size):
+        if g < near.shape[1]:
+            v = near[j, g]
+            k = owner[v]
+            if k < 0:
+                continue
+            first, last = position[v], position[v] + 1
+        else:
+            k = g - near.shape[1]
+            if lengths[k] > 0 or seen_class[uav_class[k]]:
+                continue
+            seen_class[uav_class[k]] = True
+            first, last = 0, 0
+        slack = limit - times[k]
+        if service[j] > slack:
+            continue
+        for pos in range(first, last + 1):
+            added = kernels.insertion_time(dist, speeds[k], service, routes[k], lengths[k],
+                                           end, j, pos)
+            if added <= slack:
+                score = reward[j] * factor / max(added, EPSILON) ** power
+                if score > best:
+                    best, best_k, best_pos = score, k, pos
+    return best, best_k, best_pos
+
+
+@numba.njit(cache=True)
+def _fill_granular(dist, speeds, service, reward, near, uav_class, routes, lengths, times,
+                   owner, end, limit, power, noise, rng, budget):
+    """:func:`_fill` over granular places only (see :func:`_granular_best`): after an
+    insertion into route k only the free targets whose best place was in k, or that have a
+    near target in k, are re-scored. Returns the insertions made."""
+    K = lengths.size
+    free = np.flatnonzero(owner == -1)
+    m = free.size
+    if m == 0:
+        return 0
+    position = np.zeros(owner.size, dtype=np.int64)
+    for k in range(K):
+        for p in range(lengths[k]):
+            position[routes[k, p]] = p
+    factor = 1.0 + noise * rng.random(m)
+    score = np.empty(m)
+    route = np.empty(m, dtype=np.int64)
+    where = np.empty(m, dtype=np.int64)
+    for a in range(m):
+        score[a], route[a], where[a] = _granular_best(
+            dist, speeds, service, reward, near, uav_class, routes, lengths, times, owner,
+            position, end, limit, power, free[a], factor[a])
+    done = np.zeros(m, dtype=np.bool_)
+    made = 0
+    while made < budget:
+        best_a = -1
+        for a in range(m):
+            if not done[a] and route[a] >= 0 and (best_a < 0 or score[a] > score[best_a]):
+                best_a = a
+        if best_a < 0:
+            break
+        j, k = free[best_a], route[best_a]
+        kernels.insert(routes, lengths, owner, k, where[best_a], j)
+        for p in range(where[best_a], lengths[k]):
+            position[routes[k, p]] = p
+        times[k] = kernels.route_time(dist, speeds[k], service, routes[k], lengths[k], end)
+        done[best_a] = True
+        made += 1
+        for a in range(m):
+            if done[a]:
+                continue
+            stale = route[a] == k
+            for g in range(near.shape[1]):
+                stale |= owner[near[free[a], g]] == k
+            if stale:
+                score[a], route[a], where[a] = _granular_best(
+                    dist, speeds, service, reward, near, uav_class, routes, lengths, times,
+                    owner, position, end, limit, power, free[a], factor[a])
+    return made
+
+
+@numba.njit(cache=True)
+def _shorten_all(dist, speeds, service, routes, lengths, times, end, max_segment, touched):
+    """Shorten every touched route."""
     for k in range(lengths.size):
+        if not touched[k]:
+            continue
         kernels.shorten_route(dist, routes[k], lengths[k], end, max_segment)
         times[k] = kernels.route_time(dist, speeds[k], service, routes[k], lengths[k], end)
 
 
 @numba.njit(cache=True)
-def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, limit):
+def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, limit,
+              touched):
     """Move a target to another UAV's route next to one of its nearest targets (or first in an
-    empty route) when that lowers the total time; first improvement, repeated. Returns the
-    moves made."""
+    empty route) when that lowers the total time; first improvement, repeated. Only moves
+    from or into a touched route are tried (the others were tried before); a move touches
+    both routes. Returns the moves made."""
     K = lengths.size
     moves = 0
     improved = True
     while improved:
         improved = False
+        empty = -1
+        for c in range(K):
+            if lengths[c] == 0:
+                empty = c
+                break
         for a in range(K):
             p = 0
             while p < lengths[a]:
@@ -154,17 +265,13 @@ def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, l
                 for g in range(near.shape[1] + 1):
                     if g < near.shape[1]:
                         b = owner[near[j, g]]
-                        if b < 0 or b == a:
+                        if b < 0 or b == a or not (touched[a] or touched[b]):
                             continue
                         q = kernels.position_of(routes, lengths, b, near[j, g])
                         candidates = (q, q + 1)
                     else:
-                        b = -1  # an empty route of any UAV
-                        for c in range(K):
-                            if lengths[c] == 0 and c != a:
-                                b = c
-                                break
-                        if b < 0:
+                        b = empty
+                        if b < 0 or b == a:
                             continue
                         candidates = (0, 0)
                     for pos in candidates:
@@ -178,6 +285,13 @@ def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, l
                     for k in (a, best_b):
                         times[k] = kernels.route_time(dist, speeds[k], service, routes[k],
                                                       lengths[k], end)
+                        touched[k] = True
+                    if lengths[best_b] == 1 or lengths[a] == 0:
+                        empty = -1
+                        for c in range(K):
+                            if lengths[c] == 0:
+                                empty = c
+                                break
                     moves += 1
                     improved = True
                 else:
@@ -291,26 +405,35 @@ DESTROY_OPERATORS = (random_removal, related_removal, segment_removal, worst_rem
 
 
 # ---- repair operators ----------------------------------------------------------------------
-def _repair(data: SearchData, state: SearchState, rng: np.random.Generator, power: float,
-            noise: float) -> None:
-    _fill(data.dist, data.speeds, data.service, data.reward, state.routes, state.lengths,
-          state.times, state.owner, data.end, data.limit, power, noise, rng, 1 << 62)
+def fill(data: SearchData, state: SearchState, rng: np.random.Generator, power: float,
+         noise: float) -> None:
+    """Insert unvisited targets while any fits, best ``reward / added_time ** power`` first
+    (times a random factor in [1, 1 + noise)): every place of every route up to
+    GRANULAR_ABOVE targets, the granular places beyond."""
+    arrays = (state.routes, state.lengths, state.times, state.owner)
+    if data.num_targets > GRANULAR_ABOVE:
+        _fill_granular(data.dist, data.speeds, data.service, data.reward, data.near,
+                       data.uav_class, *arrays, data.end, data.limit, power, noise, rng,
+                       UNLIMITED)
+    else:
+        _fill(data.dist, data.speeds, data.service, data.reward, *arrays, data.end,
+              data.limit, power, noise, rng, UNLIMITED)
     state.refresh(data)
 
 
 def ratio_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
     """Insert by reward per added time, best first (noise 0.2)."""
-    _repair(data, state, rng, 1.0, 0.2)
+    fill(data, state, rng, 1.0, 0.2)
 
 
 def cheap_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
     """Insert by reward per squared added time: nearby targets first (noise 0.2)."""
-    _repair(data, state, rng, 2.0, 0.2)
+    fill(data, state, rng, 2.0, 0.2)
 
 
 def reward_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
     """Insert the most rewarding targets first, wherever they fit (noise 0.3)."""
-    _repair(data, state, rng, 0.1, 0.3)
+    fill(data, state, rng, 0.1, 0.3)
 
 
 REPAIR_OPERATORS = (ratio_insertion, cheap_insertion, reward_insertion)
@@ -321,18 +444,20 @@ def improve(data: SearchData, state: SearchState, rng: np.random.Generator,
             rounds: int = 3) -> None:
     """Shorten every route (2-opt, or-opt), move targets between UAVs where that saves time,
     let unvisited targets replace visited ones of less reward, and insert whatever now fits;
-    repeated while a round gains reward (at most ``rounds`` rounds)."""
+    repeated while a round gains reward (at most ``rounds`` rounds). Routes that are not
+    ``state.touched`` are taken to be shortened and relocated already; a round touches every
+    route whose reward changed."""
     arrays = (state.routes, state.lengths, state.times, state.owner)
     for _ in range(rounds):
         before = state.reward
         _shorten_all(data.dist, data.speeds, data.service, state.routes, state.lengths,
-                     state.times, data.end, MAX_SEGMENT)
+                     state.times, data.end, MAX_SEGMENT, state.touched)
         _relocate(data.dist, data.speeds, data.service, data.near, *arrays, data.end,
-                  data.limit)
+                  data.limit, state.touched)
         _replace(data.dist, data.speeds, data.service, data.reward, data.near, *arrays,
                  data.end, data.limit)
-        _fill(data.dist, data.speeds, data.service, data.reward, *arrays, data.end,
-              data.limit, 1.0, 0.0, rng, 1 << 62)
-        state.refresh(data)
+        lengths = state.lengths.copy()
+        fill(data, state, rng, 1.0, 0.0)
+        state.touched |= state.lengths != lengths
         if state.reward <= before + EPSILON:
             break

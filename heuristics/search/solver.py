@@ -26,7 +26,13 @@ from etop.solvers import Param, Solver
 
 from .alns import ALNS
 from .criteria import AnyOf, MaxIterations, MaxRuntime, RecordToRecord
-from .operators import DESTROY_OPERATORS, REPAIR_OPERATORS, improve, ratio_insertion
+from .operators import (
+    DESTROY_OPERATORS,
+    GRANULAR_ABOVE,
+    REPAIR_OPERATORS,
+    improve,
+    ratio_insertion,
+)
 from .recombine import RoutePool
 from .state import SearchData, SearchState
 
@@ -38,7 +44,7 @@ RECOMBINE_SHARE = 0.1
 
 def solve_alns(instance: Instance, *, seed: int | None = None,
                time_limit: float | None = None, iterations: int | None = None,
-               start_threshold: float = 0.1, restart_after: int = 2000,
+               start_threshold: float = 0.05, restart_after: int = 2000,
                recombine: bool = True, warm_start: object = None) -> Result:
     """Run the ALNS; see the module docstring. ``warm_start`` is a feasible plan."""
     start = time.perf_counter()
@@ -73,10 +79,13 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
 
 
 def _warm_up() -> None:
-    """Compile the kernels on a tiny instance, with and without an end point."""
+    """Compile the kernels: a tiny instance with and without an end point, and one just large
+    enough for the granular insertion."""
     tiny = generate("small", 0, num_targets=6, num_uavs=2)
     solve_alns(tiny, seed=0, iterations=20)
     solve_alns(tiny.replace(end=(1.0, 1.0)), seed=0, iterations=20)
+    solve_alns(generate("small", 0, num_targets=GRANULAR_ABOVE + 1, num_uavs=2), seed=0,
+               iterations=2, recombine=False)
 
 
 SOLVER = Solver(

@@ -81,14 +81,18 @@ class SearchState:
     """A plan in array form (see :mod:`.kernels`); ``copy`` is cheap, operators work in place.
 
     ``reward`` and ``total_time`` are recomputed by :meth:`refresh` after a change.
+    ``touched`` (K,) marks the routes the local search must look at: all of a new state's,
+    those that differ from the state it was derived from (:meth:`touch_changes`).
     """
 
-    __slots__ = ("routes", "lengths", "times", "owner", "reward", "total_time")
+    __slots__ = ("routes", "lengths", "times", "owner", "reward", "total_time", "touched")
 
     def __init__(self, routes: np.ndarray, lengths: np.ndarray, times: np.ndarray,
-                 owner: np.ndarray, reward: float = 0.0, total_time: float = 0.0) -> None:
+                 owner: np.ndarray, reward: float = 0.0, total_time: float = 0.0,
+                 touched: np.ndarray | None = None) -> None:
         self.routes, self.lengths, self.times, self.owner = routes, lengths, times, owner
         self.reward, self.total_time = reward, total_time
+        self.touched = np.ones(lengths.size, dtype=bool) if touched is None else touched
 
     @classmethod
     def from_routes(cls, data: SearchData, routes: Plan | list) -> SearchState:
@@ -116,7 +120,13 @@ class SearchState:
 
     def copy(self) -> SearchState:
         return SearchState(self.routes.copy(), self.lengths.copy(), self.times.copy(),
-                           self.owner.copy(), self.reward, self.total_time)
+                           self.owner.copy(), self.reward, self.total_time,
+                           self.touched.copy())
+
+    def touch_changes(self, origin: SearchState) -> None:
+        """Mark as touched exactly the routes that differ from ``origin``'s."""
+        self.touched = (self.lengths != origin.lengths) | (
+            self.routes != origin.routes).any(axis=1)
 
     def better_than(self, other: SearchState) -> bool:
         """More reward, or as much in less total time (time is what later inserts need)."""
