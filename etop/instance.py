@@ -158,14 +158,11 @@ class Instance:
         matrix itself (for n = 5000 that is 200 MB; (V, V) difference arrays would add as
         much again, each).
         """
-        x, y = self.points[:, 0], self.points[:, 1]
-        size = x.size
+        size = self.points.shape[0]
         dist = np.empty((size, size))
         rows = max(1, _DIST_BLOCK_ENTRIES // max(size, 1))
         for first in range(0, size, rows):
-            dx = x[first:first + rows, None] - x[None, :]
-            dy = y[first:first + rows, None] - y[None, :]
-            dist[first:first + rows] = np.sqrt(dx * dx + dy * dy)
+            dist[first:first + rows] = self._distances(slice(first, first + rows))
         dist.setflags(write=False)
         return dist
 
@@ -184,6 +181,13 @@ class Instance:
         speeds = np.array([speed for speed, _ in self.speed_classes()])
         speeds.setflags(write=False)
         return speeds
+
+    def _distances(self, rows: slice) -> np.ndarray:
+        """Rows ``rows`` of :attr:`dist`, computed (the same numbers as the matrix's)."""
+        x, y = self.points[:, 0], self.points[:, 1]
+        dx = x[rows, None] - x[None, :]
+        dy = y[rows, None] - y[None, :]
+        return np.sqrt(dx * dx + dy * dy)
 
     @cached_property
     def class_travel_time(self) -> np.ndarray:
@@ -218,9 +222,12 @@ class Instance:
 
     @cached_property
     def reachable(self) -> np.ndarray:
-        """Bool array (K, n): UAV k can serve target i+1 alone within tmax."""
-        speeds = self.speeds[:, None]
-        times = self.dist[None, 0, 1 : self.n + 1] / speeds + self.service[None, :]
+        """Bool array (K, n): UAV k can serve target i+1 alone within tmax.
+
+        Needs only the depot's (and the end point's) distances, computed here, so that
+        ``etop show`` on thousands of targets does not build :attr:`dist`."""
+        n, speeds = self.n, self.speeds[:, None]
+        times = self._distances(slice(0, 1))[:, 1 : n + 1] / speeds + self.service[None, :]
         if self.end is not None:
             times = times + self.dist[None, 1 : self.n + 1, self.n + 1] / speeds
         mask = times <= self.tmax + self.tolerance
