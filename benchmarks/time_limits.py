@@ -13,7 +13,7 @@ message; that is a pass when it takes under a second.
 
 Instances: the suite members small-00 and large-00, and generated large-scale instances
 (``etop generate --scale large --seed 0 --targets N``, K = 15) of 500 and 5000 targets, plus
-one of 5000 targets and 50 UAVs for greedy and ga, whose peak memory must stay under 2 GB.
+one of 5000 targets and 50 UAVs for greedy, ga and best, whose peak memory must stay under 2 GB.
 
     python benchmarks/time_limits.py                    # the committed table
     python benchmarks/time_limits.py --methods greedy,ga --limits 2 --instances n500
@@ -34,14 +34,14 @@ import time
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
-METHODS = ("greedy", "ga", "aco", "pso", "ortools", "mip", "exact")
+METHODS = ("greedy", "ga", "aco", "pso", "ortools", "mip", "exact", "best")
 #: name -> (suite member or None, generator overrides, methods run on it (None: all))
 INSTANCES = {
     "small-00": ("small-00", {}, None),
     "large-00": ("large-00", {}, None),
     "n500": (None, {"num_targets": 500}, None),
     "n5000": (None, {"num_targets": 5000}, None),
-    "n5000-k50": (None, {"num_targets": 5000, "num_uavs": 50}, ("greedy", "ga")),
+    "n5000-k50": (None, {"num_targets": 5000, "num_uavs": 50}, ("greedy", "ga", "best")),
 }
 LIMITS = (2.0, 5.0)
 MEMORY_GOAL_GB = 2.0
