@@ -108,7 +108,7 @@ def evaluate(instance: Instance, plan: PlanLike) -> Evaluation:
         if k < instance.num_uavs:
             time = route_time(instance, k, valid)
             times.append(time)
-            if time > instance.tmax + instance.tolerance:
+            if time > instance.max_route_time:
                 excess = time - instance.tmax
                 violations.append(Violation(
                     "over_time", f"UAV {k} is over tmax by {excess:.6g} "

@@ -139,6 +139,22 @@ class Instance:
         """Absolute slack that absorbs float rounding in the time test (1e-9 * tmax)."""
         return 1e-9 * self.tmax
 
+    @property
+    def max_route_time(self) -> float:
+        """The longest feasible route time, the evaluator's test: ``tmax + tolerance``."""
+        return self.tmax + self.tolerance
+
+    @property
+    def build_limit(self) -> float:
+        """The route time a method builds against: ``tmax + tolerance / 2``.
+
+        A method sums a route's leg and service times in its own order, which can differ from
+        the evaluator's sum by a few units in the last place of tmax; the half of the
+        tolerance it leaves unused absorbs that, so every route it accepts passes the
+        evaluator. Every method uses this one limit (one time model, one tolerance rule).
+        """
+        return self.tmax + self.tolerance / 2
+
     # ---- derived matrices (cached; the instance is immutable) ------------------------------
     @cached_property
     def points(self) -> np.ndarray:
@@ -166,6 +182,13 @@ class Instance:
         dist.setflags(write=False)
         return dist
 
+    def _distances(self, rows: slice) -> np.ndarray:
+        """Rows ``rows`` of :attr:`dist`, computed (the same numbers as the matrix's)."""
+        x, y = self.points[:, 0], self.points[:, 1]
+        dx = x[rows, None] - x[None, :]
+        dy = y[rows, None] - y[None, :]
+        return np.sqrt(dx * dx + dy * dy)
+
     @cached_property
     def uav_class(self) -> np.ndarray:
         """Speed-class index of every UAV, shape (K,), into :meth:`speed_classes` order."""
@@ -181,13 +204,6 @@ class Instance:
         speeds = np.array([speed for speed, _ in self.speed_classes()])
         speeds.setflags(write=False)
         return speeds
-
-    def _distances(self, rows: slice) -> np.ndarray:
-        """Rows ``rows`` of :attr:`dist`, computed (the same numbers as the matrix's)."""
-        x, y = self.points[:, 0], self.points[:, 1]
-        dx = x[rows, None] - x[None, :]
-        dy = y[rows, None] - y[None, :]
-        return np.sqrt(dx * dx + dy * dy)
 
     @cached_property
     def class_travel_time(self) -> np.ndarray:
@@ -229,8 +245,9 @@ class Instance:
         n, speeds = self.n, self.speeds[:, None]
         times = self._distances(slice(0, 1))[:, 1 : n + 1] / speeds + self.service[None, :]
         if self.end is not None:
-            times = times + self.dist[None, 1 : self.n + 1, self.n + 1] / speeds
-        mask = times <= self.tmax + self.tolerance
+            # dist is symmetric to the bit: (a - b)^2 == (b - a)^2.
+            times = times + self._distances(slice(n + 1, n + 2))[:, 1 : n + 1] / speeds
+        mask = times <= self.max_route_time
         mask.setflags(write=False)
         return mask
 

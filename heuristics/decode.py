@@ -14,8 +14,7 @@ not fit ends the route, and it and the rest of the segment are dropped. This is 
 "if the remaining time is less than t_i it cannot obtain r_i" read with a clock that only moves
 forward, and what the original GA and PSO fitness computes (their clocks keep running past the
 first failure, so no later target of the segment can score either). The fit test uses
-``T_max + tolerance / 2``: half the evaluator's slack, so summing in another order can never
-turn a kept route into one the evaluator rejects.
+:attr:`etop.Instance.build_limit` (``T_max + tolerance / 2``), as every method does.
 
 The kernels are numba-compiled (``cache=True``): one call scores a whole population
 (:func:`rewards` fuses decoding and scoring; :func:`orderings`, :func:`score` and :func:`routes`
@@ -40,9 +39,9 @@ class Tables:
     """An instance's numbers as contiguous arrays for the kernels (vertex 0 = depot).
 
     ``dist`` (n+1, n+1) distances; ``speeds`` (K,); ``service`` and ``reward`` (n+1,) by vertex
-    id; ``end_dist`` (n+1,) distance to the end point (zeros without one); ``limit`` = tmax +
-    tolerance / 2. Kernels compute a leg as ``dist / speed``, exactly the evaluator's value, and
-    keep the small distance matrix (not K of them) in cache.
+    id; ``end_dist`` (n+1,) distance to the end point (zeros without one); ``limit`` =
+    :attr:`etop.Instance.build_limit`. Kernels compute a leg as ``dist / speed``, exactly the
+    evaluator's value, and keep the small distance matrix (not K of them) in cache.
     """
 
     dist: np.ndarray
@@ -62,7 +61,7 @@ class Tables:
                    speeds=np.array(instance.speeds),
                    service=np.array(instance.service_with_depot[: n + 1]),
                    reward=np.array(instance.reward_with_depot[: n + 1]),
-                   end_dist=np.array(end_dist), limit=instance.tmax + instance.tolerance / 2)
+                   end_dist=np.array(end_dist), limit=instance.build_limit)
 
 
 @njit(cache=True)

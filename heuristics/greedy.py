@@ -61,7 +61,7 @@ def greedy_routes(instance: Instance, deadline: float = np.inf) -> tuple[list[li
     n, K = instance.n, instance.num_uavs
     routes: list[list[int]] = [[] for _ in range(K)]
     times = np.zeros(K)
-    limit = instance.tmax + instance.tolerance
+    limit = instance.build_limit
     # ratio[k, v] / position[k, v]: UAV k's best insertion of vertex v (-1: none fits, taken).
     ratio = np.full((K, n + 1), -1.0)
     position = np.zeros((K, n + 1), dtype=np.int64)

@@ -104,7 +104,7 @@ def _groups(instance: Instance, speed_classes: bool) -> list[Group]:
     n = instance.n
     members = ([uavs for _, uavs in instance.speed_classes()] if speed_classes
                else [[k] for k in range(instance.num_uavs)])
-    limit = instance.tmax + instance.tolerance
+    limit = instance.build_limit
     service = instance.service_with_depot[: n + 1]
     groups = []
     for uavs in members:
@@ -172,7 +172,7 @@ def build_flow_model(instance: Instance, speed_classes: bool = True,
     # do not start what cannot end in time.
     if clock.look() or time.perf_counter() + arcs / ARCS_PER_SECOND > deadline:
         return None
-    tmax = instance.tmax + instance.tolerance
+    tmax = instance.build_limit
     reward, service = instance.reward_with_depot, instance.service_with_depot
     m = pyo.ConcreteModel(name=f"etop_flow[{instance.name}]")
     m.G = pyo.RangeSet(0, len(groups) - 1)
@@ -294,7 +294,7 @@ def _trim_to_time(instance: Instance, routes: list[list[int]]) -> list[list[int]
     trimmed = []
     for k, route in enumerate(routes):
         route = list(route)
-        while route and route_time(instance, k, route) > instance.tmax + instance.tolerance:
+        while route and route_time(instance, k, route) > instance.max_route_time:
             route.pop()
         trimmed.append(route)
     return trimmed

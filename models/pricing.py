@@ -85,12 +85,13 @@ def label_routes(T, service, profit, allowed, limit, end_leg, threshold, adaptiv
     """Grow every route over ``allowed`` targets whose profit can exceed ``threshold``.
 
     ``T`` (V x V) leg times of the class, ``service`` and ``profit`` by vertex id, ``allowed``
-    bool by vertex id, ``limit`` = tmax plus tolerance. With ``adaptive`` the threshold rises to
-    the midpoint between ``threshold`` and the best profit found (pricing: the maximum is still
-    found exactly) and labels need a profit above it; otherwise labels with profit at least
-    ``threshold`` are output (enumeration). ``beam > 0`` keeps only the ``beam`` most
-    profitable labels of each layer (heuristic). At ``deadline`` (a ``time.perf_counter()``
-    value, checked every :data:`CLOCK_EVERY` labels) it stops with status DEADLINE.
+    bool by vertex id, ``limit`` = :attr:`etop.Instance.build_limit`. With ``adaptive`` the
+    threshold rises to the midpoint between ``threshold`` and the best profit found (pricing:
+    the maximum is still found exactly) and labels need a profit above it; otherwise labels
+    with profit at least ``threshold`` are output (enumeration). ``beam > 0`` keeps only the
+    ``beam`` most profitable labels of each layer (heuristic). At ``deadline`` (a
+    ``time.perf_counter()`` value, checked every :data:`CLOCK_EVERY` labels) it stops with
+    status DEADLINE.
     Returns ``(status, best, out, last, parent, time, profit)``: ``out`` are the indices of
     the output labels, ``best`` the largest profit seen (``-inf`` if none), ``parent`` links a
     label to its prefix (-1 for the root 0).
@@ -257,7 +258,7 @@ class ClassPricer:
 
     ``travel`` is the class's (V x V) leg-time matrix, ``service`` by vertex id, ``reachable``
     the bool mask (by vertex id) of the targets one UAV of the class can serve alone, ``limit``
-    tmax plus the evaluator's tolerance, ``end_leg`` the last leg to the end point by vertex
+    :attr:`etop.Instance.build_limit`, ``end_leg`` the last leg to the end point by vertex
     (zeros without one). Route values are ``sum_i values[i] - offset``.
     """
 

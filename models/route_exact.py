@@ -95,7 +95,7 @@ class _Problem:
         self.copies = [len(uavs) for _, uavs in self.classes]
         self.class_of = np.empty(instance.num_uavs, dtype=np.int64)
         self.pricers: list[ClassPricer] = []
-        limit = instance.tmax + instance.tolerance
+        limit = instance.build_limit
         for c, (_, uavs) in enumerate(self.classes):
             self.class_of[uavs] = c
             k = uavs[0]

@@ -272,7 +272,7 @@ def improve_plan(instance: Instance, plan: Plan, rng: np.random.Generator, round
     travel = instance.class_travel_time[instance.uav_class]
     args = (np.ascontiguousarray(travel), np.ascontiguousarray(
         instance.service_with_depot), reward, np.ascontiguousarray(instance.dist))
-    limit = instance.tmax + instance.tolerance
+    limit = instance.build_limit
     current = np.zeros((K, routes.shape[1] + 1), dtype=np.int64)
     done = 0
     while done < rounds and time.perf_counter() < deadline:

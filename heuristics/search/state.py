@@ -24,7 +24,7 @@ class SearchData:
 
     ``dist`` (V, V) distances; ``speeds`` (K,); ``service``/``reward`` (V,) with 0 for the
     depot and the end point; ``end`` the end vertex or -1; ``limit`` the largest feasible
-    route time (the evaluator's T_max plus tolerance); ``near`` (V, G) each vertex's nearest
+    route time (:attr:`etop.Instance.build_limit`); ``near`` (V, G) each vertex's nearest
     targets, nearest first; ``uav_class`` (K,) each UAV's speed class, an index into
     ``class_speeds`` (classes in order of first appearance).
     """
@@ -66,7 +66,7 @@ class SearchData:
                    service=np.ascontiguousarray(instance.service_with_depot),
                    reward=np.ascontiguousarray(instance.reward_with_depot),
                    end=n + 1 if instance.end is not None else -1,
-                   limit=instance.tmax + instance.tolerance, near=near)
+                   limit=instance.build_limit, near=near)
 
     @property
     def num_uavs(self) -> int:
