@@ -11,14 +11,15 @@ from __future__ import annotations
 import itertools
 import os
 import sys
+import time
 from collections.abc import Sequence
 
 import highspy
 import numpy as np
 
 INF = highspy.kHighsInf
-#: Above this many columns presolve is switched off: HiGHS presolve on a huge pool can run
-#: far past the time limit without checking it.
+#: Above this many columns presolve and the sub-MIP heuristics are switched off (see
+#: solve_packing).
 LARGE_POOL = 20_000
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
 
@@ -71,11 +72,13 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
                   time_limit: float | None = None) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
-    id - 1, ``copies[c]`` the number of UAVs of class c, ``time_limit`` in seconds.
+    id - 1, ``copies[c]`` the number of UAVs of class c.
 
-    Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
+    ``time_limit`` (seconds) covers building the model too. Returns ``(proven, value, chosen
+    columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
+    start = time.perf_counter()
     n = int(rewards.size)
     if not columns:
         return True, 0.0, []
@@ -91,11 +94,18 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     model.changeColsIntegrality(len(columns), np.arange(len(columns), dtype=np.int32),
                                 np.full(len(columns), highspy.HighsVarType.kInteger))
     if len(columns) > LARGE_POOL:
+        # HiGHS presolve on a huge pool can run far past the time limit without checking it,
+        # and so can the presolve of the sub-MIPs its RINS, RENS and root reduced-cost
+        # heuristics solve (measured: 25 s past an 8 s limit on 46 000 routes of p4.3.f).
         model.setOptionValue("presolve", "off")
+        for heuristic in ("rins", "rens", "root_reduced_cost"):
+            model.setOptionValue(f"mip_heuristic_run_{heuristic}", False)
     model.setOptionValue("mip_rel_gap", 0.0)
     model.setOptionValue("mip_abs_gap", 1e-6)
     if time_limit is not None:
-        model.setOptionValue("time_limit", max(0.01, float(time_limit)))
+        # Building a large pool's model takes a noticeable share of the limit.
+        left = float(time_limit) - (time.perf_counter() - start)
+        model.setOptionValue("time_limit", max(0.01, left))
     model.run()
     status = model.getModelStatus()
     values = np.asarray(model.getSolution().col_value, dtype=np.float64)

@@ -37,11 +37,12 @@ from etop.errors import EtopError
 from etop.evaluate import evaluate
 from etop.generator import generate
 from etop.instance import Instance
+from etop.packing import solve_packing
 from etop.plan import Plan, as_plan
 from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
-from .master import RouteMaster, solve_packing
+from .master import RouteMaster
 from .pricing import MAX_TARGETS, ClassPricer
 from .route_search import improve_plan
 
