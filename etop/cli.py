@@ -199,6 +199,8 @@ def cmd_solvers(args: argparse.Namespace) -> int:
             print(f"{name:10s} (unavailable: {exc})")
             continue
         kind = "deterministic" if solver.deterministic else "seeded"
+        if missing := solver.missing():
+            kind += f"; needs {', '.join(missing)}: {solver.install}"
         print(textwrap.fill(f"{solver.description} [{kind}]", LISTING_WIDTH,
                             initial_indent=f"{name:10s} ", subsequent_indent=" " * 11))
         settings = {key: f"{key}={_default_text(solver.defaults[key])}"

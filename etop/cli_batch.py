@@ -28,6 +28,7 @@ from etop.instance import Instance
 from etop.io import load_instance
 from etop.report import Report, build_report, headline_rows, markdown_table, write_report
 from etop.result import ERROR
+from etop.solvers import get_solver
 from etop.suites import SUITES, resolve_instance, suite
 
 INSTANCE_SUFFIXES = (".json", ".txt")
@@ -54,13 +55,15 @@ class Benchmark:
 #: Time limits from benchmarks/measure_costs.py (results/measurements/measure_costs.txt): ga,
 #: aco and pso stop by their own rules within 4 s on every suite, so their 10 s limit is only a
 #: safety cap; ortools never stops on its own and gains little after 2 s; the whole run fits in
-#: about 40 minutes on this 2-core machine.
+#: about 40 minutes on this 2-core machine. best (etop's ALNS) and pyvrp (its peer) get
+#: ortools' 2 s, the setting of the committed side-by-side comparison.
 BENCHMARK = Benchmark(
     suites=(BenchmarkSuite("small", 10), BenchmarkSuite("medium", 10),
             BenchmarkSuite("large", 10), BenchmarkSuite("medium-tight", 10),
             BenchmarkSuite("large-tight", 10)),
-    methods=("exact", "ga", "aco", "pso", "ortools"),
-    time_limits={"exact": 30.0, "ga": 10.0, "aco": 10.0, "pso": 10.0, "ortools": 2.0},
+    methods=("exact", "ga", "aco", "pso", "ortools", "best", "pyvrp"),
+    time_limits={"exact": 30.0, "ga": 10.0, "aco": 10.0, "pso": 10.0, "ortools": 2.0,
+                 "best": 2.0, "pyvrp": 2.0},
     params={},
 )
 
@@ -182,7 +185,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     if args.limit_instances is not None and args.limit_instances < 1:
         raise EtopError(f"--limit-instances is {args.limit_instances}, expected >= 1")
     spec = BENCHMARK
-    methods = _names(args.methods) if args.methods else list(spec.methods)
+    methods = _names(args.methods) if args.methods else _available(spec.methods)
     limits = {method: spec.time_limits.get(method) for method in methods}
     params = {method: spec.params[method] for method in methods if method in spec.params}
     out = Path(args.out)
@@ -221,6 +224,20 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     sys.stdout.write(markdown_table(headline_rows(report)))
     print(f"benchmark done in {wall / 60:.1f} min; report in {out}", file=sys.stderr)
     return 0
+
+
+def _available(methods: Sequence[str]) -> list[str]:
+    """The methods whose optional requirements are installed; a note on stderr for the rest
+    (the benchmark's peers are an optional extra)."""
+    kept = []
+    for method in methods:
+        solver = get_solver(method)
+        if missing := solver.missing():
+            print(f"etop: note: {method} left out: it needs {', '.join(missing)} "
+                  f"({solver.install})", file=sys.stderr)
+        else:
+            kept.append(method)
+    return kept
 
 
 def _source_version() -> str:

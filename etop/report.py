@@ -39,7 +39,7 @@ REWARD_TOLERANCE = 1e-6
 
 #: Methods in reading order: the exact methods (their bounds are the reference), the paper's
 #: heuristics in the paper's order, then the other heuristics.
-METHOD_ORDER = ("exact", "mip", "ga", "aco", "pso", "ortools", "greedy")
+METHOD_ORDER = ("exact", "mip", "ga", "aco", "pso", "ortools", "best", "pyvrp", "greedy")
 
 
 def scale_of(instance_name: str) -> str:

@@ -17,6 +17,7 @@ finite floats), runs it, and has the evaluator re-score its plan.
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import inspect
 import math
 import random
@@ -167,7 +168,8 @@ class Solver:
     clock and time limit: it lets a solver compile its JIT code (numba) on a tiny instance, so
     that compilation, a start-up cost like importing, never eats a run's time budget.
     A MemoryError from the method (an instance or parameters too large for the machine)
-    becomes an EtopError.
+    becomes an EtopError. ``requires`` names optional modules the method needs (with
+    ``install``, how to get them); :meth:`missing` tells which are absent.
     """
 
     name: str
@@ -176,6 +178,8 @@ class Solver:
     deterministic: bool = False
     description: str = ""
     warm_up: Callable[[], object] | None = None
+    requires: tuple[str, ...] = ()
+    install: str = ""
     #: Every parameter's default, read from ``function``'s signature.
     defaults: Mapping[str, Any] = field(init=False, repr=False, compare=False)
 
@@ -194,6 +198,16 @@ class Solver:
             spec.parse(name, defaults[name], optional=defaults[name] is None)
         object.__setattr__(self, "params", specs)
         object.__setattr__(self, "defaults", defaults)
+
+    def missing(self) -> list[str]:
+        """The modules of ``requires`` that cannot be imported here."""
+        return [module for module in self.requires if importlib.util.find_spec(module) is None]
+
+    def check_available(self) -> None:
+        """EtopError naming what to install when a required module is missing."""
+        if missing := self.missing():
+            how = f": {self.install}" if self.install else ""
+            raise EtopError(f"method {self.name!r} needs {', '.join(missing)}{how}")
 
     def validate(self, params: Mapping[str, Any]) -> dict[str, Any]:
         """Defaults filled in, every value parsed and checked; unknown names raise."""
@@ -216,6 +230,7 @@ class Solver:
         check_time_limit(time_limit)
         check_seed(seed)
         values = self.validate(params)
+        self.check_available()
         if self.warm_up is not None and self.warm_up not in _warmed_up:
             self.warm_up()
             _warmed_up.add(self.warm_up)

@@ -38,6 +38,7 @@ DEFAULT_ITERATIONS = 10_000
 
 
 def _pyvrp():
+    """The pyvrp module, imported on first use: it is an optional extra."""
     try:
         import pyvrp
     except ImportError:
@@ -112,5 +113,6 @@ SOLVER = Solver(
     "pyvrp", solve_pyvrp,
     {"iterations": Param(int, low=1, help=f"iteration limit (none: {DEFAULT_ITERATIONS} "
                                           "without a time limit)")},
-    description="PyVRP as a prize-collecting VRP (benchmark peer; pip install 'etop[peers]')",
+    description="PyVRP as a prize-collecting VRP (benchmark peer)",
+    requires=("pyvrp",), install="pip install 'etop[peers]'",
 )

@@ -350,3 +350,20 @@ def test_solvers_listing_shows_every_parameter_with_its_default_and_range(capsys
     assert "w_start=0.9 " in listing and "float in [0, 1]" in listing
     assert "particles=none " in listing and "int >= 1, or none" in listing
     assert max(map(len, listing.splitlines())) <= 100
+
+
+def test_a_method_whose_optional_module_is_missing_says_what_to_install(capsys):
+    from etop.cli_batch import _available
+
+    def needs_extra(instance, *, seed=None, time_limit=None):
+        raise AssertionError("must not run")
+
+    solver = etop.Solver("needs-extra", needs_extra, requires=("no_such_module_for_etop",),
+                         install="pip install no-such-module")
+    etop.register("needs-extra", solver)
+    assert solver.missing() == ["no_such_module_for_etop"]
+    with pytest.raises(EtopError, match="'needs-extra' needs no_such_module_for_etop: pip "
+                                        "install no-such-module"):
+        etop.solve(etop.generate("small", 0, num_targets=3), "needs-extra")
+    assert _available(["greedy", "needs-extra"]) == ["greedy"]
+    assert "needs-extra left out" in capsys.readouterr().err
