@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -21,8 +22,10 @@ ETOP = [sys.executable, "-c",
 def _popen(*args: str, **kwargs) -> subprocess.Popen:
     path = os.pathsep.join(filter(None, [str(TESTS), os.environ.get("PYTHONPATH")]))
     env = {**os.environ, "PYTHONPATH": path}
+    # A session of its own: the test can kill the whole process group, so that no worker is
+    # left behind even when the test fails.
     return subprocess.Popen([*ETOP, *args], env=env, cwd=tempfile.gettempdir(),
-                            stderr=subprocess.PIPE, text=True, **kwargs)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, **kwargs)
 
 
 def _closed_stdout_run(*args: str) -> tuple[int, str]:
@@ -65,22 +68,26 @@ def test_sigterm_stops_a_batch_and_its_workers_and_keeps_the_results_file_valid(
     process = _popen("batch", "--suite", "small", "-m", "greedy,slow", "--seeds", "2",
                      "--param", "slow.delay=120", "--jobs", "2", "-q", "-o", str(out),
                      stdout=subprocess.DEVNULL)
-    deadline = time.monotonic() + 90
-    # small-00 greedy finishes at once; then both workers sit in 120 s sleeps.
-    while not (results.exists() and results.read_bytes().count(b"\n") >= 1
-               and len(_children(process.pid)) >= 2):
-        assert process.poll() is None, process.stderr.read()
-        assert time.monotonic() < deadline, "the batch did not start its runs"
-        time.sleep(0.05)
-    workers = _children(process.pid)
-    process.send_signal(signal.SIGTERM)
+    workers: list[int] = []
     try:
-        code = process.wait(timeout=20)
-    finally:
-        process.kill()
-    assert code == 128 + signal.SIGTERM
-    assert process.stderr.read().strip() == "etop: terminated"
-    time.sleep(0.5)
-    assert not [pid for pid in workers if _alive(pid)], "worker processes outlived the batch"
-    recorded = read_results(results)  # every line is a whole record
-    assert recorded and all(result.method == "greedy" for result in recorded)
+        deadline = time.monotonic() + 90
+        # small-00 greedy finishes at once; then both workers sit in 120 s sleeps.
+        while not (results.exists() and results.read_bytes().count(b"\n") >= 1
+                   and len(_children(process.pid)) >= 2):
+            assert process.poll() is None, process.stderr.read()
+            assert time.monotonic() < deadline, "the batch did not start its runs"
+            time.sleep(0.05)
+        workers = _children(process.pid)
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=20) == 128 + signal.SIGTERM
+        assert process.stderr.read().strip() == "etop: terminated"
+        time.sleep(0.5)
+        assert not [pid for pid in workers if _alive(pid)], "workers outlived the batch"
+        recorded = read_results(results)  # every line is a whole record
+        assert recorded and all(result.method == "greedy" for result in recorded)
+    finally:  # leave no process behind, whatever failed
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        for pid in workers:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
