@@ -30,6 +30,7 @@ import csv
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -78,9 +79,11 @@ def slack(limit: float) -> float:
 def measure(instance: str, method: str, limit: float) -> dict:
     member, overrides, _ = INSTANCES[instance]
     start = time.perf_counter()
+    # From a neutral folder: "python -c" puts the working folder first on sys.path, where
+    # it would shadow the etop on PYTHONPATH.
     child = subprocess.run([sys.executable, "-c", CHILD,
                             json.dumps([member, overrides, method, limit])],
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, cwd=tempfile.gettempdir())
     process_seconds = time.perf_counter() - start
     row = {"instance": instance, "method": method, "time_limit": limit}
     if child.returncode != 0:
