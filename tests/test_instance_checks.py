@@ -5,6 +5,7 @@ import subprocess
 import sys
 import tempfile
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -26,7 +27,7 @@ def test_overflowing_scales_are_refused(x, speed, message):
 @given(st.floats(-1e150, 1e150), st.floats(-1e150, 1e150), st.floats(1e-3, 1e3))
 def test_accepted_instances_have_finite_travel_times(x, y, speed):
     instance = etop.Instance("ok", (0.0, 0.0), [x, -x], [y, -y], [1, 1], [0, 0], [speed], 1.0)
-    assert bool((instance.travel_time < float("inf")).all())
+    assert bool(np.isfinite(instance.class_travel_time).all())
 
 
 def test_the_cli_refuses_an_overflowing_instance_file_in_one_line(tmp_path):
