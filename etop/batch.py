@@ -289,18 +289,27 @@ def run_batch(instances: Iterable[Instance], methods: Sequence[str],
                 executor = ProcessPoolExecutor(
                     max_workers=min(jobs or os.cpu_count() or 1, len(pending)),
                     initializer=_init_worker)
+            futures = {executor.submit(run_task, task): task for task in pending}
+            stopped = False
             try:
-                failures = _drain(executor, pending, done, file, total=len(tasks),
-                                  failures=failures, progress=progress)
+                failures = _drain(futures, done, file, total=len(tasks), failures=failures,
+                                  progress=progress)
             except BaseException:
                 # Interrupted (Ctrl-C, SIGTERM) or failed: runs in flight are lost anyway,
-                # and waiting for them could take as long as their time limits.
+                # and waiting for them could take as long as their time limits. Our own pool's
+                # workers are terminated, which fails its pending futures; cancelling them too
+                # would race with that (CPython 3.11 then prints an InvalidStateError from the
+                # pool's thread). Another executor's tasks are cancelled.
                 if own:
                     _stop_workers(executor)
+                    stopped = True
+                else:
+                    for future in futures:
+                        future.cancel()
                 raise
             finally:
                 if own:
-                    executor.shutdown(wait=True, cancel_futures=True)
+                    executor.shutdown(wait=True, cancel_futures=not stopped)
     finally:
         if file is not None:
             file.close()
@@ -324,11 +333,10 @@ def _stop_workers(executor: ProcessPoolExecutor) -> None:
         process.terminate()
 
 
-def _drain(executor: Executor, pending: list[Task], done: dict[RunKey, Result],
-           file: ResultsFile | None, *, total: int, failures: int, progress: bool) -> int:
-    """Submit ``pending``, record each result as it arrives; returns the failure count."""
-    futures: dict[Future, Task] = {executor.submit(run_task, task): task for task in pending}
-    bar = tqdm(total=total, initial=total - len(pending), unit="run", desc="batch",
+def _drain(futures: dict[Future, Task], done: dict[RunKey, Result], file: ResultsFile | None,
+           *, total: int, failures: int, progress: bool) -> int:
+    """Record each submitted task's result as it arrives; returns the failure count."""
+    bar = tqdm(total=total, initial=total - len(futures), unit="run", desc="batch",
                disable=not progress, dynamic_ncols=True)
     bar.set_postfix(failures=failures)
     try:
@@ -347,8 +355,6 @@ def _drain(executor: Executor, pending: list[Task], done: dict[RunKey, Result],
             bar.set_postfix(failures=failures, refresh=False)
             bar.update()
     finally:
-        for future in futures:
-            future.cancel()
         bar.close()
     return failures
 
