@@ -10,11 +10,12 @@ rerun resumes; records in ``<out>/runs.jsonl``), one run per process at a time u
 ``--jobs`` says otherwise: runs in parallel share the machine's cores and memory bandwidth.
 
 The reference of an instance is its best upper bound: the exact solver's, read from
-``results/bounds.csv`` (proven optimum or bound; the exact runs of the committed benchmark),
-else the best reward any run here reached (marked ``best found``; then a gap says how far a
-method is from the others, not from the optimum). Writes ``<out>/gaps.csv`` (mean gap per
-suite, method and time limit, with the instances whose optimum a method's median seed
-reached) and prints it as a Markdown table.
+``results/bounds.csv`` (proven optimum or bound; the exact runs of the committed benchmark);
+for a Chao instance the best-known value of Kim, Li & Lim (2013) (``best known``); else the
+best reward any run here reached (``best found``; then a gap says how far a method is from the
+others, not from the optimum). ``--sample N`` keeps every N-th instance of each suite.
+Writes ``<out>/gaps.csv`` (mean gap per suite, method and time limit, with the instances whose
+proven optimum a method's median seed reached) and prints it as a Markdown table.
 """
 
 from __future__ import annotations
@@ -44,6 +45,16 @@ def reference_bounds(path: Path) -> dict[str, tuple[float, bool]]:
                 for row in csv.DictReader(file)}
 
 
+def _reference(instance: str, bounds: dict[str, tuple[float, bool]],
+               best_found: float) -> tuple[float, bool, str]:
+    """(reference value, proven optimum, kind) of an instance; see the module docstring."""
+    if instance in bounds:
+        return bounds[instance][0], bounds[instance][1], "exact bound"
+    if etop.chao.is_instance_name(instance):
+        return etop.chao.best_known(instance), False, "best known"
+    return best_found, False, "best found"
+
+
 def summarise(results: list[etop.Result], bounds: dict[str, tuple[float, bool]],
               suite_of: dict[str, str]) -> list[dict]:
     best_found: dict[str, float] = defaultdict(float)
@@ -55,27 +66,23 @@ def summarise(results: list[etop.Result], bounds: dict[str, tuple[float, bool]],
     rows = []
     for (suite, method, limit), runs in sorted(groups.items(), key=lambda item: (
             item[0][0], item[0][2] or 0, item[0][1])):
-        gaps, optimal, from_bounds = [], 0, True
+        gaps, optimal, kinds = [], 0, set()
         by_instance: dict[str, list[float]] = defaultdict(list)
         for run in runs:
-            known = bounds.get(run.instance)
-            if known is not None:
-                reference, proven = known[0], known[1]
-            else:
-                reference, proven, from_bounds = best_found[run.instance], False, False
-            gap = 0.0 if reference <= 0 else max(0.0, (reference - run.reward) / reference)
-            gaps.append(gap)
-            by_instance[run.instance].append(run.reward if proven else float("nan"))
+            reference, _, kind = _reference(run.instance, bounds, best_found[run.instance])
+            kinds.add(kind)
+            gaps.append(0.0 if reference <= 0 else max(0.0, (reference - run.reward)
+                                                         / reference))
+            by_instance[run.instance].append(run.reward)
         for instance, rewards in by_instance.items():
-            known = bounds.get(instance)
-            if known is not None and known[1]:
-                optimal += statistics.median_low(rewards) >= known[0] - 1e-6
+            reference, proven, _ = _reference(instance, bounds, best_found[instance])
+            optimal += proven and statistics.median_low(rewards) >= reference - 1e-6
         rows.append({
             "suite": suite, "method": method, "time_limit": limit,
             "instances": len(by_instance), "runs": len(runs),
             "mean_gap": round(statistics.fmean(gaps), 6), "max_gap": round(max(gaps), 6),
             "median_seed_optimal": optimal,
-            "reference": "exact bound" if from_bounds else "best found",
+            "reference": " + ".join(sorted(kinds)),
             "mean_seconds": round(statistics.fmean(r.seconds for r in runs), 3)})
     return rows
 
@@ -89,11 +96,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", default="results/peers")
     parser.add_argument("--bounds", default=str(ROOT / "results" / "bounds.csv"))
+    parser.add_argument("--sample", type=int, default=1, metavar="N",
+                        help="every N-th instance of each suite (default all)")
     args = parser.parse_args(argv)
 
     out = Path(args.out)
-    instances = [instance for name in args.suites for instance in etop.suite(name)]
-    suite_of = {instance.name: name for name in args.suites for instance in etop.suite(name)}
+    members = {name: etop.suite(name)[:: args.sample] for name in args.suites}
+    instances = [instance for name in args.suites for instance in members[name]]
+    suite_of = {instance.name: name for name in args.suites for instance in members[name]}
     started = time.perf_counter()
     for limit in args.time_limits:
         etop.run_batch(instances, args.methods, args.seeds, out=out / "runs.jsonl",
