@@ -83,5 +83,6 @@ def command_process() -> Iterator[None]:
             sys.stdout.flush()
         sys.stdout = stdout
         if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
+            # None: the previous handler was not set from Python; the default is what it was
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 

@@ -1,8 +1,8 @@
 """Named suites and instance names: one registry for generated suites and the Chao benchmark.
 
 A suite is a name and an ordered list of member instance names; each member can be built
-alone. :data:`SUITES` holds the generated suites (``small``, ``medium``, ``large``,
-``medium-tight``, ``large-tight``; :mod:`etop.generator`) and the Chao TOP benchmark
+alone. :data:`SUITES` holds the generated suites (``small``, ``medium``, ``large``, ``xl``,
+``xxl`` and their ``-tight`` companions; :mod:`etop.generator`) and the Chao TOP benchmark
 (``chao-1`` .. ``chao-7``, one per set, and ``chao`` for all 387; :mod:`etop.chao`), in that
 order. Every place that turns a name into instances (the library, the CLI, batches, reports)
 goes through this module.

@@ -214,3 +214,26 @@ def test_the_scale_study_suites_follow_the_paper_rule():
     assert (xl.num_uavs, xl.n, xl.tmax) == (30, 300, pytest.approx(30000 / 15))
     assert (xxl.num_uavs, xxl.n, xxl.tmax) == (50, 1000, pytest.approx(50000 / 15 * 0.5))
     assert [i.name for i in etop.suite("xl-tight")][-1] == "xl-tight-09"
+
+
+@pytest.mark.parametrize(("routes", "message"), [
+    ([[99]], "unknown target 99"),
+    ([[1, 1]], "target 1 is served twice"),
+])
+def test_an_invalid_warm_start_is_a_one_line_error(routes, message):
+    instance = etop.suite_instance("small-00")
+    plan = routes + [[] for _ in range(instance.num_uavs - 1)]
+    with pytest.raises(etop.EtopError, match=f"warm_start: .*{message}"):
+        etop.solve(instance, "best", iterations=1, warm_start=plan)
+
+
+def test_no_improvement_counts_iterations_only():
+    """A recombination pass is not an extra iteration for the stopping criterion."""
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(0)
+    state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+    operators.ratio_insertion(data, state, rng)
+    search = ALNS([operators.random_removal], [operators.ratio_insertion])
+    outcome = search.iterate(data, state, criteria.HillClimbing(), criteria.AnyOf(
+        (criteria.MaxIterations(40),)), rng, pool=RoutePool(data), recombine_seconds=5.0)
+    assert outcome.iterations == 40 and outcome.recombinations == 4

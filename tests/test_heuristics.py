@@ -289,8 +289,8 @@ print("kernels held")
 
 def test_kernels_never_index_out_of_bounds_whatever_numbers_reach_them():
     """NaN, infinite or out-of-range numbers reaching the compiled PSO, GA and decoding
-    kernels are clamped into range (a NaN position floored to an index used to crash the
-    process)."""
+    kernels are clamped into range (flooring a NaN position to an index would read outside
+    the ordering and crash the process)."""
     result = subprocess.run([sys.executable, "-c", KERNEL_ABUSE], capture_output=True,
                             text=True, cwd=tempfile.gettempdir(), timeout=300)
     assert result.returncode == 0 and "kernels held" in result.stdout, (

@@ -3,9 +3,9 @@
 Each iteration picks a destroy and a repair operator by roulette over adaptive weights (as in
 Ropke & Pisinger 2006, and the ALNS package), applies them to a copy of the current state,
 runs the local search, and asks the acceptance criterion whether the candidate becomes the
-current state. An operator pair's weights move towards the score of its outcome: a new best,
-better than the current state, accepted, or rejected. After ``restart_after`` iterations
-without a new best the search resumes from the best state. With a
+current state. An operator pair's weights move towards the score of its outcome (a new best,
+better than the current state, accepted, rejected; at least MIN_WEIGHT). After
+``restart_after`` iterations without a new best the search resumes from the best state. With a
 :class:`~.recombine.RoutePool`, every candidate's routes are pooled and, at the pool's
 progress points, the best packing of pooled routes replaces the best state when it is better.
 """
@@ -28,6 +28,10 @@ Operator = Callable[[SearchData, SearchState, np.random.Generator], None]
 SCORES = (10.0, 5.0, 1.0, 0.0)
 #: Weight of the old value when an operator's weight moves towards an outcome's score.
 DECAY = 0.9
+#: Least value a weight moves towards, so that no operator's chance falls to zero.
+MIN_WEIGHT = 0.1
+#: Iterations without a new best before the search goes back to the best state.
+RESTART_AFTER = 2000
 
 
 @dataclass
@@ -49,7 +53,7 @@ class ALNS:
     destroy: Sequence[Operator]
     repair: Sequence[Operator]
     improve: Operator | None = None
-    restart_after: int = 2000
+    restart_after: int = RESTART_AFTER
 
     def iterate(self, data: SearchData, initial: SearchState, accept: AcceptanceCriterion,
                 stop: StoppingCriterion, rng: np.random.Generator,
@@ -77,6 +81,7 @@ class ALNS:
             if stop(iteration, seconds, improved):
                 break
             progress = stop.progress(iteration, seconds)
+            packed = None
             if pool is not None and pool.due(progress):
                 limit = recombine_seconds
                 if deadline is not None:
@@ -89,7 +94,6 @@ class ALNS:
                     outcome.history.append([time.perf_counter() - start, best.reward])
                     since_best = 0
                 outcome.recombinations += 1
-                continue
             d = int(rng.choice(len(self.destroy), p=destroy_weights / destroy_weights.sum()))
             r = int(rng.choice(len(self.repair), p=repair_weights / repair_weights.sum()))
             candidate = current.copy()
@@ -120,8 +124,9 @@ class ALNS:
                 since_best += 1
                 if since_best >= self.restart_after:
                     current, since_best = best.copy(), 0
-            destroy_weights[d] = DECAY * destroy_weights[d] + (1 - DECAY) * max(score, 0.1)
-            repair_weights[r] = DECAY * repair_weights[r] + (1 - DECAY) * max(score, 0.1)
+            destroy_weights[d] = DECAY * destroy_weights[d] + (1 - DECAY) * max(score, MIN_WEIGHT)
+            repair_weights[r] = DECAY * repair_weights[r] + (1 - DECAY) * max(score, MIN_WEIGHT)
+            improved |= packed is not None  # what the stopping criterion is told
             iteration += 1
         outcome.iterations = iteration
         return outcome

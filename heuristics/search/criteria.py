@@ -19,6 +19,10 @@ import numpy as np
 
 from .state import SearchState
 
+#: Record-to-record threshold at the start of a run, a share of the best reward: on the tight
+#: suites at 2 s, 0.05 gave lower mean gaps than 0.02, 0.03 or 0.1 (development runs).
+START_THRESHOLD = 0.05
+
 
 class AcceptanceCriterion(Protocol):
     def __call__(self, best: SearchState, current: SearchState, candidate: SearchState,
@@ -37,7 +41,7 @@ class RecordToRecord:
     threshold of the best: ``start_threshold`` (a share of the best reward) falling linearly
     to 0 as the budget runs out."""
 
-    start_threshold: float = 0.02
+    start_threshold: float = START_THRESHOLD
 
     def __call__(self, best: SearchState, current: SearchState, candidate: SearchState,
                  progress: float, rng: np.random.Generator) -> bool:

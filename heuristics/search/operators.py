@@ -300,7 +300,8 @@ def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, l
 
 
 @numba.njit(cache=True)
-def _replace(dist, speeds, service, reward, near, routes, lengths, times, owner, end, limit):
+def _replace(dist, speeds, service, reward, near, routes, lengths, times, owner, end, limit,
+             touched):
     """Let an unvisited target take the place of a visited one of less reward (or of equal
     reward when that saves time) in the same route, where it fits; first improvement,
     repeated. Returns the replacements made."""
@@ -326,6 +327,7 @@ def _replace(dist, speeds, service, reward, near, routes, lengths, times, owner,
                     if pos >= 0 and gain:
                         kernels.insert(routes, lengths, owner, k, pos, j)
                         times[k] = base + added
+                        touched[k] = True
                         made += 1
                         swapped = improved = True
                         break
@@ -381,8 +383,8 @@ def worst_removal(data: SearchData, state: SearchState, rng: np.random.Generator
 
 
 def route_exchange(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
-    """Swap the routes of two UAVs of different speeds; the slower one drops its least
-    rewarding targets until its route fits again (the faster one gains room). Without two
+    """Swap the routes of two UAVs of different speeds; the slower one drops the targets of
+    least reward per time saved until its route fits again (the faster one gains room). Without two
     speeds, a segment removal."""
     a = int(rng.integers(state.lengths.size))
     others = np.flatnonzero(data.speeds != data.speeds[a])
@@ -406,19 +408,21 @@ DESTROY_OPERATORS = (random_removal, related_removal, segment_removal, worst_rem
 
 # ---- repair operators ----------------------------------------------------------------------
 def fill(data: SearchData, state: SearchState, rng: np.random.Generator, power: float,
-         noise: float) -> None:
-    """Insert unvisited targets while any fits, best ``reward / added_time ** power`` first
-    (times a random factor in [1, 1 + noise)): every place of every route up to
-    GRANULAR_ABOVE targets, the granular places beyond."""
+         noise: float, budget: int = UNLIMITED) -> int:
+    """Insert unvisited targets while any fits (at most ``budget`` of them), best
+    ``reward / added_time ** power`` first (times a random factor in [1, 1 + noise)): every
+    place of every route up to GRANULAR_ABOVE targets, the granular places beyond. Returns
+    how many were inserted."""
     arrays = (state.routes, state.lengths, state.times, state.owner)
     if data.num_targets > GRANULAR_ABOVE:
-        _fill_granular(data.dist, data.speeds, data.service, data.reward, data.near,
-                       data.uav_class, *arrays, data.end, data.limit, power, noise, rng,
-                       UNLIMITED)
+        made = _fill_granular(data.dist, data.speeds, data.service, data.reward, data.near,
+                              data.uav_class, *arrays, data.end, data.limit, power, noise,
+                              rng, budget)
     else:
-        _fill(data.dist, data.speeds, data.service, data.reward, *arrays, data.end,
-              data.limit, power, noise, rng, UNLIMITED)
+        made = _fill(data.dist, data.speeds, data.service, data.reward, *arrays, data.end,
+                     data.limit, power, noise, rng, budget)
     state.refresh(data)
+    return made
 
 
 def ratio_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
@@ -455,7 +459,7 @@ def improve(data: SearchData, state: SearchState, rng: np.random.Generator,
         _relocate(data.dist, data.speeds, data.service, data.near, *arrays, data.end,
                   data.limit, state.touched)
         _replace(data.dist, data.speeds, data.service, data.reward, data.near, *arrays,
-                 data.end, data.limit)
+                 data.end, data.limit, state.touched)
         lengths = state.lengths.copy()
         fill(data, state, rng, 1.0, 0.0)
         state.touched |= state.lengths != lengths

@@ -1,11 +1,11 @@
 """Route recombination: the best plan that can be packed from routes the search has seen.
 
-Every candidate's routes enter a pool (one entry per speed class and target set, the
-shortest ordering kept). At a few points of the run a set-packing MIP over the pool
+Every candidate's routes enter a pool (one entry per target set, the shortest ordering
+kept; at most POOL_LIMIT entries). At a few points of the run a set-packing MIP over the pool
 (:func:`etop.packing.solve_packing`, HiGHS) picks at most ``m_c`` routes of each class with
 every target at most once and the most reward; a route found for one class is offered to
-every class fast enough to fly it within T_max. The pool holds the incumbent's routes, so
-the packed plan is never worse than the incumbent (up to the MIP's time limit).
+every class fast enough to fly it within T_max. The incumbent's routes are always added
+first, so the packed plan is never worse than the incumbent (up to the MIP's time limit).
 """
 
 from __future__ import annotations
@@ -26,18 +26,19 @@ POOL_LIMIT = 30_000
 
 @dataclass
 class RoutePool:
-    """Routes by (speed class, target set) with their flown distance and service time."""
+    """Routes by target set (the shortest order seen) with their flown distance and service
+    time."""
 
     data: SearchData
     #: Progress points (shares of the run's budget) at which to recombine.
     at: Sequence[float] = (0.25, 0.5, 0.75, 0.9)
-    routes: dict[tuple[int, bytes], tuple[float, float, tuple[int, ...]]] = field(
-        default_factory=dict)
+    routes: dict[bytes, tuple[float, float, tuple[int, ...]]] = field(default_factory=dict)
     done: int = 0
 
-    def collect(self, state: SearchState) -> None:
-        """Add the routes of ``state`` (a feasible plan) to the pool."""
-        if len(self.routes) >= POOL_LIMIT:
+    def collect(self, state: SearchState, *, always: bool = False) -> None:
+        """Add the routes of ``state`` (a feasible plan) to the pool; once the pool is full,
+        only when ``always``."""
+        if len(self.routes) >= POOL_LIMIT and not always:
             return
         data = self.data
         for k in range(state.lengths.size):
@@ -45,7 +46,7 @@ class RoutePool:
             if length == 0:
                 continue
             route = state.routes[k, :length]
-            key = (int(data.uav_class[k]), np.sort(route).tobytes())
+            key = np.sort(route).tobytes()  # the flown distance does not depend on the class
             flown = kernels.route_length(data.dist, route, length, data.end)
             known = self.routes.get(key)
             if known is None or flown < known[0]:
@@ -59,7 +60,7 @@ class RoutePool:
         """(class, route) for every pooled route and every class that can fly it."""
         speeds = self.data.class_speeds
         columns = []
-        for (_, _), (flown, service, route) in self.routes.items():
+        for flown, service, route in self.routes.values():
             for c in np.flatnonzero(flown / speeds + service <= self.data.limit):
                 columns.append((int(c), route))
         return columns
@@ -67,6 +68,7 @@ class RoutePool:
     def recombine(self, best: SearchState, seconds: float | None) -> SearchState | None:
         """The packed plan if it beats ``best`` (MIP limited to ``seconds``), else None."""
         self.done += 1
+        self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
         _, value, chosen = solve_packing(data.reward[1 : data.num_targets + 1], copies,

@@ -18,21 +18,17 @@ import time
 
 import numpy as np
 
+from etop.errors import EtopError
+from etop.evaluate import evaluate
 from etop.generator import generate
 from etop.instance import Instance
 from etop.plan import as_plan
 from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
 
-from .alns import ALNS
-from .criteria import AnyOf, MaxIterations, MaxRuntime, RecordToRecord
-from .operators import (
-    DESTROY_OPERATORS,
-    GRANULAR_ABOVE,
-    REPAIR_OPERATORS,
-    improve,
-    ratio_insertion,
-)
+from .alns import ALNS, RESTART_AFTER
+from .criteria import START_THRESHOLD, AnyOf, MaxIterations, MaxRuntime, RecordToRecord
+from .operators import DESTROY_OPERATORS, GRANULAR_ABOVE, REPAIR_OPERATORS, fill, improve
 from .recombine import RoutePool
 from .state import SearchData, SearchState
 
@@ -40,23 +36,36 @@ from .state import SearchData, SearchState
 DEFAULT_ITERATIONS = 5000
 #: Most of a time-limited run's budget one recombination MIP may take.
 RECOMBINE_SHARE = 0.1
+#: The first plan is built by best reward-per-time insertion, this many targets between two
+#: looks at the clock, with the noise of the ratio_insertion repair.
+INITIAL_CHUNK = 200
+INITIAL_NOISE = 0.2
 
 
 def solve_alns(instance: Instance, *, seed: int | None = None,
                time_limit: float | None = None, iterations: int | None = None,
-               start_threshold: float = 0.05, restart_after: int = 2000,
+               start_threshold: float = START_THRESHOLD, restart_after: int = RESTART_AFTER,
                recombine: bool = True, warm_start: object = None) -> Result:
-    """Run the ALNS; see the module docstring. ``warm_start`` is a feasible plan."""
+    """Run the ALNS; see the module docstring. ``warm_start`` must be a feasible plan
+    (EtopError naming its first violation otherwise)."""
     start = time.perf_counter()
     deadline = None if time_limit is None else start + time_limit
     rng = np.random.default_rng(seed)
     data = SearchData.from_instance(instance)
     if warm_start is not None:
-        initial = SearchState.from_routes(data, as_plan(warm_start))
+        plan = as_plan(warm_start)
+        evaluation = evaluate(instance, plan)
+        if not evaluation.feasible:
+            raise EtopError(f"warm_start: {evaluation.violations[0].message}")
+        initial = SearchState.from_routes(data, plan)
     else:
         initial = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
-        ratio_insertion(data, initial, rng)
-    improve(data, initial, rng)
+        # in chunks, so that a short limit on a large instance stops the construction too
+        while fill(data, initial, rng, 1.0, INITIAL_NOISE, INITIAL_CHUNK) == INITIAL_CHUNK:
+            if deadline is not None and time.perf_counter() >= deadline:
+                break
+    if deadline is None or time.perf_counter() < deadline:
+        improve(data, initial, rng)
     limits = []
     if iterations is not None or time_limit is None:
         limits.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
@@ -99,8 +108,8 @@ SOLVER = Solver(
                                  "the best reward"),
         "restart_after": Param(int, low=1,
                                help="iterations without a new best before going back to it"),
-        "recombine": Param(bool, help="pack the best plan from the routes seen, at 50 % "
-                           "and 90 % of the budget (HiGHS)"),
+        "recombine": Param(bool, help="pack the best plan from the routes seen, at 25, "
+                           "50, 75 and 90 % of the budget (HiGHS)"),
         "warm_start": Param(object, help="a feasible plan to start from (Python only)"),
     },
     description="adaptive large neighbourhood search (etop's best heuristic)",

@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from etop.instance import Instance
 from etop.plan import Plan
@@ -43,26 +44,22 @@ class SearchData:
     def from_instance(cls, instance: Instance, neighbours: int = NEIGHBOURS) -> SearchData:
         n = instance.n
         dist = np.ascontiguousarray(instance.dist)
-        count = max(1, min(neighbours, n - 1))
-        targets = dist[:, 1 : n + 1]
         if n > 1:
-            order = np.argpartition(targets, count, axis=1)[:, : count + 1]
-            # sort the kept few by distance and drop each target itself
-            keyed = np.take_along_axis(targets, order, axis=1)
-            order = np.take_along_axis(order, np.argsort(keyed, axis=1), axis=1) + 1
-            near = np.empty((dist.shape[0], count), dtype=np.int64)
-            for v in range(dist.shape[0]):
-                row = order[v][order[v] != v]
+            count = min(neighbours, n - 1)
+            # a k-d tree finds every vertex's nearest targets in O(V log n), where sorting
+            # the rows of the distance matrix takes O(V n)
+            tree = cKDTree(instance.points[1 : n + 1])
+            _, found = tree.query(instance.points, k=count + 1)
+            found = np.asarray(found, dtype=np.int64).reshape(len(instance.points), -1) + 1
+            near = np.empty((found.shape[0], count), dtype=np.int64)
+            for v in range(found.shape[0]):
+                row = found[v][found[v] != v]  # a target is not its own neighbour
                 near[v] = row[:count]
         else:
             near = np.ones((dist.shape[0], 1), dtype=np.int64)
-        classes = instance.speed_classes()
-        uav_class = np.empty(instance.num_uavs, dtype=np.int64)
-        for c, (_, uavs) in enumerate(classes):
-            uav_class[uavs] = c
         return cls(dist=dist, speeds=np.ascontiguousarray(instance.speeds, dtype=np.float64),
-                   uav_class=uav_class,
-                   class_speeds=np.array([speed for speed, _ in classes]),
+                   uav_class=np.ascontiguousarray(instance.uav_class, dtype=np.int64),
+                   class_speeds=np.array(instance.class_speeds),
                    service=np.ascontiguousarray(instance.service_with_depot),
                    reward=np.ascontiguousarray(instance.reward_with_depot),
                    end=n + 1 if instance.end is not None else -1,
@@ -124,9 +121,11 @@ class SearchState:
                            self.touched.copy())
 
     def touch_changes(self, origin: SearchState) -> None:
-        """Mark as touched exactly the routes that differ from ``origin``'s."""
+        """Mark as touched exactly the routes that differ from ``origin``'s (entries past a
+        route's length are stale and do not count)."""
+        inside = np.arange(self.routes.shape[1])[None, :] < self.lengths[:, None]
         self.touched = (self.lengths != origin.lengths) | (
-            self.routes != origin.routes).any(axis=1)
+            (self.routes != origin.routes) & inside).any(axis=1)
 
     def better_than(self, other: SearchState) -> bool:
         """More reward, or as much in less total time (time is what later inserts need)."""
