@@ -200,9 +200,12 @@ def test_stopping_criteria_compose():
     assert criteria.MaxRuntime(2.0).progress(0, 1.0) == 0.5
 
 
-def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances():
+@pytest.mark.parametrize("end_point", [False, True])
+def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances(end_point):
     pytest.importorskip("pyvrp")
     for index, instance in enumerate(tiny_instances(8, seed=3)):
+        if end_point:
+            instance = with_end_point(instance)
         optimum, _ = brute_force_optimum(instance)
         result = etop.solve(instance, "pyvrp", seed=index, iterations=300)
         assert etop.evaluate(instance, result.routes).feasible
