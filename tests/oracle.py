@@ -91,3 +91,23 @@ def random_tiny_instance(rng: np.random.Generator, name: str = "tiny") -> Instan
     tmax = float(rng.uniform(15, 90))
     return Instance(name=name, depot=(0.0, 0.0), x=x, y=y, reward=reward, service=service,
                     speeds=speeds, tmax=tmax)
+
+
+def tiny_instances(count: int, seed: int) -> list[Instance]:
+    """``count`` random tiny instances named tiny-0 .., drawn from one seeded generator."""
+    rng = np.random.default_rng(seed)
+    return [random_tiny_instance(rng, name=f"tiny-{i}") for i in range(count)]
+
+
+def with_end_point(instance: Instance) -> Instance:
+    """The same targets with an end point that every non-empty route must reach (classic TOP)."""
+    return instance.replace(end=(10.0, -5.0), tmax=instance.tmax * 1.5)
+
+
+def solved_tiny_instances(count: int, seed: int, end_point: bool = False):
+    """``(index, instance, brute-force optimum)`` for :func:`tiny_instances`, each with an
+    end point when ``end_point``."""
+    for index, instance in enumerate(tiny_instances(count, seed)):
+        if end_point:
+            instance = with_end_point(instance)
+        yield index, instance, brute_force_optimum(instance)[0]

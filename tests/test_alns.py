@@ -7,28 +7,16 @@ import time
 
 import numpy as np
 import pytest
-from oracle import brute_force_optimum, random_tiny_instance
+from oracle import solved_tiny_instances
 
 import etop
 from etop.heuristics.search import ALNS, SearchData, SearchState, criteria, operators
 from etop.heuristics.search.recombine import RoutePool
 
 
-def tiny_instances(count, seed):
-    rng = np.random.default_rng(seed)
-    return [random_tiny_instance(rng, name=f"tiny-{i}") for i in range(count)]
-
-
-def with_end_point(instance):
-    return instance.replace(end=(10.0, -5.0), tmax=instance.tmax * 1.5)
-
-
 @pytest.mark.parametrize("end_point", [False, True])
 def test_tiny_instances_are_solved_to_the_brute_force_optimum(end_point):
-    for index, instance in enumerate(tiny_instances(30, seed=21)):
-        if end_point:
-            instance = with_end_point(instance)
-        optimum, _ = brute_force_optimum(instance)
+    for index, instance, optimum in solved_tiny_instances(30, 21, end_point):
         result = etop.solve(instance, "best", seed=index, iterations=300)
         assert etop.evaluate(instance, result.routes).feasible
         assert result.reward == pytest.approx(optimum), instance.name
@@ -203,10 +191,7 @@ def test_stopping_criteria_compose():
 @pytest.mark.parametrize("end_point", [False, True])
 def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances(end_point):
     pytest.importorskip("pyvrp")
-    for index, instance in enumerate(tiny_instances(8, seed=3)):
-        if end_point:
-            instance = with_end_point(instance)
-        optimum, _ = brute_force_optimum(instance)
+    for index, instance, optimum in solved_tiny_instances(8, 3, end_point):
         result = etop.solve(instance, "pyvrp", seed=index, iterations=300)
         assert etop.evaluate(instance, result.routes).feasible
         assert 0.8 * optimum - 1e-9 <= result.reward <= optimum + 1e-9

@@ -7,7 +7,7 @@ import tempfile
 
 import numpy as np
 import pytest
-from oracle import brute_force_optimum, random_tiny_instance
+from oracle import brute_force_optimum, tiny_instances, with_end_point
 
 import etop
 from etop import EtopError, evaluate
@@ -21,16 +21,6 @@ BUDGETS = {
     "pso": {"particles": 8, "iterations": 15},
 }
 METHODS = sorted(BUDGETS)
-
-
-def tiny_instances(count, seed):
-    rng = np.random.default_rng(seed)
-    return [random_tiny_instance(rng, name=f"tiny-{i}") for i in range(count)]
-
-
-def with_end_point(instance):
-    """The same targets with an end point that every non-empty route must reach (classic TOP)."""
-    return instance.replace(end=(10.0, -5.0), tmax=instance.tmax * 1.5)
 
 
 @pytest.mark.parametrize("method", METHODS)
