@@ -425,9 +425,13 @@ def fill(data: SearchData, state: SearchState, rng: np.random.Generator, power: 
     return made
 
 
+#: Random spread of the insertion scores of ratio_insertion (and of the first plan).
+RATIO_NOISE = 0.2
+
+
 def ratio_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
-    """Insert by reward per added time, best first (noise 0.2)."""
-    fill(data, state, rng, 1.0, 0.2)
+    """Insert by reward per added time, best first (noise RATIO_NOISE)."""
+    fill(data, state, rng, 1.0, RATIO_NOISE)
 
 
 def cheap_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:

@@ -28,7 +28,14 @@ from etop.solvers import Param, Solver
 
 from .alns import ALNS, RESTART_AFTER
 from .criteria import START_THRESHOLD, AnyOf, MaxIterations, MaxRuntime, RecordToRecord
-from .operators import DESTROY_OPERATORS, GRANULAR_ABOVE, REPAIR_OPERATORS, fill, improve
+from .operators import (
+    DESTROY_OPERATORS,
+    GRANULAR_ABOVE,
+    RATIO_NOISE,
+    REPAIR_OPERATORS,
+    fill,
+    improve,
+)
 from .recombine import RoutePool
 from .state import SearchData, SearchState
 
@@ -36,10 +43,9 @@ from .state import SearchData, SearchState
 DEFAULT_ITERATIONS = 5000
 #: Most of a time-limited run's budget one recombination MIP may take.
 RECOMBINE_SHARE = 0.1
-#: The first plan is built by best reward-per-time insertion, this many targets between two
-#: looks at the clock, with the noise of the ratio_insertion repair.
+#: The first plan is built as ratio_insertion builds, this many targets between two looks at
+#: the clock.
 INITIAL_CHUNK = 200
-INITIAL_NOISE = 0.2
 
 
 def solve_alns(instance: Instance, *, seed: int | None = None,
@@ -61,7 +67,7 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
     else:
         initial = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
         # in chunks, so that a short limit on a large instance stops the construction too
-        while fill(data, initial, rng, 1.0, INITIAL_NOISE, INITIAL_CHUNK) == INITIAL_CHUNK:
+        while fill(data, initial, rng, 1.0, RATIO_NOISE, INITIAL_CHUNK) == INITIAL_CHUNK:
             if deadline is not None and time.perf_counter() >= deadline:
                 break
     if deadline is None or time.perf_counter() < deadline:
