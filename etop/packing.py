@@ -70,11 +70,13 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
 
 
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
-                  time_limit: float | None = None) -> tuple[bool, float, list[Column]]:
+                  time_limit: float | None = None,
+                  max_nodes: int | None = None) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
-    ``time_limit`` (seconds) covers building the model too. Returns ``(proven, value, chosen
+    ``time_limit`` (seconds) covers building the model too; ``max_nodes`` caps HiGHS'
+    branch-and-bound nodes (a limit that, unlike the clock, keeps the answer deterministic). Returns ``(proven, value, chosen
     columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
@@ -102,6 +104,8 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
             model.setOptionValue(f"mip_heuristic_run_{heuristic}", False)
     model.setOptionValue("mip_rel_gap", 0.0)
     model.setOptionValue("mip_abs_gap", 1e-6)
+    if max_nodes is not None:
+        model.setOptionValue("mip_max_nodes", int(max_nodes))
     if time_limit is not None:
         # Building a large pool's model takes a noticeable share of the limit.
         left = float(time_limit) - (time.perf_counter() - start)

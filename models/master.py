@@ -1,61 +1,138 @@
-"""The set-packing master over routes, solved with HiGHS.
+"""The set-packing master over routes, its LP kept warm in HiGHS while columns, cuts and
+branching bounds change.
 
-Rows: one per target id 1..n (``sum_p a_ip z_p <= 1``, row ``i - 1``) and one per speed class
-c (``sum_{p in c} z_p <= m_c``, row ``n + c``). A column is a route of one class; its cost is
-the route's reward. :class:`RouteMaster` keeps the LP warm while columns are added;
-:func:`etop.packing.solve_packing` solves the integer version over a list of columns.
+Rows: target ``i`` (id 1..n) is row ``i - 1``, ``sum_p a_ip z_p`` in ``[lower_i, 1]`` (``a_ip``
+the number of visits, 2 on an ng-route's cycle); speed class ``c`` is row ``n + c``, its route
+count in ``[lower_c, upper_c]`` (``[0, m_c]`` at the root); subset-row cut ``s`` on targets
+``S`` is row ``n + C + s``, ``sum_p floor(|p & S| / 2) z_p <= 1``. A column is a route of one
+class worth its reward (a revisit counted again; such a column never reaches 1). Each row
+has an artificial column of cost :attr:`RouteMaster.penalty` so a node's LP is always
+feasible: an LP that needs one is worth less than nothing, and the node is pruned.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import highspy
 import numpy as np
 
 from etop.packing import INF, packing_model
 
+Column = tuple[int, tuple[int, ...]]  # (speed class, targets in visiting order)
 
-def _add_column(model: highspy.Highs, n: int, cls: int, route: Sequence[int],
-                reward: float) -> None:
-    index = np.array([t - 1 for t in route] + [n + cls], dtype=np.int32)
-    model.addCol(float(reward), 0.0, INF, index.size, index, np.ones(index.size))
+
+@dataclass(frozen=True)
+class LPSolution:
+    """A master LP optimum: ``value``; duals ``pi`` by target id - 1, ``mu`` by class,
+    ``sigma`` by cut (HiGHS' signs: a route's reduced profit is its reward minus
+    ``pi . a_p + mu_c + sigma . b_p``); ``z`` by column; ``artificial`` the artificials' sum."""
+
+    value: float
+    pi: np.ndarray
+    mu: np.ndarray
+    sigma: np.ndarray
+    z: np.ndarray
+    artificial: float
+
+
+def cut_coefficient(route: Sequence[int], triple: Sequence[int]) -> int:
+    """``floor(visits of the triple's targets / 2)``: a subset-row cut's coefficient."""
+    return sum(route.count(t) for t in triple) // 2
 
 
 class RouteMaster:
-    """The LP relaxation of the set-packing master, with columns added incrementally.
-
-    ``rewards`` by target id - 1, ``copies[c]`` = m_c. Duplicate columns (same class, same
-    target set) are ignored.
-    """
+    """The LP relaxation of the set-packing master; ``rewards`` by target id - 1, ``copies``
+    the UAVs per class. Duplicate columns (same class, same route) are ignored."""
 
     def __init__(self, rewards: np.ndarray, copies: Sequence[int]) -> None:
         self.n = int(rewards.size)
         self.rewards = np.asarray(rewards, dtype=np.float64)
         self.copies = list(copies)
+        self.classes = len(self.copies)
+        self.penalty = -(float(np.abs(self.rewards).sum()) + 1.0)
         self.model = packing_model(self.n, self.copies)
-        self.columns: list[tuple[int, tuple[int, ...]]] = []
-        self._keys: set[tuple[int, frozenset[int]]] = set()
+        rows = self.n + self.classes
+        self.model.addCols(rows, np.full(rows, self.penalty), np.zeros(rows),
+                           np.concatenate([np.ones(self.n), np.asarray(self.copies, float)]),
+                           rows, np.arange(rows, dtype=np.int32),
+                           np.arange(rows, dtype=np.int32), np.ones(rows))
+        self._artificials = rows
+        self.columns: list[Column] = []
+        self.elementary: list[bool] = []
+        self._keys: set[Column] = set()
+        self.triples: list[tuple[int, int, int]] = []
 
     def add(self, cls: int, route: Sequence[int]) -> bool:
         """Add a route of class ``cls``; False if it was already there or is empty."""
-        key = (cls, frozenset(route))
+        route = tuple(int(t) for t in route)
+        key = (cls, route)
         if not route or key in self._keys:
             return False
         self._keys.add(key)
-        route = tuple(int(t) for t in route)
-        self.columns.append((cls, route))
-        _add_column(self.model, self.n, cls, route, self.rewards[np.asarray(route) - 1].sum())
+        self.columns.append(key)
+        visits = Counter(route)
+        self.elementary.append(len(visits) == len(route))
+        index = [t - 1 for t in visits] + [self.n + cls]
+        value = [float(k) for k in visits.values()] + [1.0]
+        for s, triple in enumerate(self.triples):
+            coefficient = cut_coefficient(route, triple)
+            if coefficient:
+                index.append(self.n + self.classes + s)
+                value.append(float(coefficient))
+        reward = float(sum(self.rewards[t - 1] for t in route))
+        self.model.addCol(reward, 0.0, INF, len(index), np.array(index, dtype=np.int32),
+                          np.array(value))
         return True
 
-    def solve(self) -> tuple[float, np.ndarray, np.ndarray]:
-        """Solve the LP: ``(value, pi by target id - 1, mu by class)``, duals >= 0."""
+    def add_cut(self, triple: tuple[int, int, int]) -> None:
+        """Add the subset-row cut on three targets (ids) to every column, present and future."""
+        members = [p for p, (_, route) in enumerate(self.columns)
+                   if cut_coefficient(route, triple)]
+        coefficients = [float(cut_coefficient(self.columns[p][1], triple)) for p in members]
+        self.model.addRow(-INF, 1.0, len(members),
+                          np.array([self._artificials + p for p in members], dtype=np.int32),
+                          np.array(coefficients))
+        self.triples.append(triple)
+
+    def remove_cuts(self, count: int) -> None:
+        """Remove the ``count`` most recent cuts."""
+        if count <= 0:
+            return
+        first = self.n + self.classes + len(self.triples) - count
+        self.model.deleteRows(count, np.arange(first, first + count, dtype=np.int32))
+        del self.triples[-count:]
+
+    def set_rows(self, target_lower: np.ndarray, class_lower: np.ndarray,
+                 class_upper: np.ndarray) -> None:
+        """Row bounds of a node: target rows ``[target_lower, 1]``, class rows
+        ``[class_lower, class_upper]``."""
+        rows = self.n + self.classes
+        lower = np.concatenate([target_lower, class_lower]).astype(np.float64)
+        upper = np.concatenate([np.ones(self.n), class_upper]).astype(np.float64)
+        self.model.changeRowsBounds(rows, np.arange(rows, dtype=np.int32), lower, upper)
+
+    def set_columns(self, enabled: np.ndarray) -> None:
+        """Column upper bounds of a node: ``inf`` where ``enabled``, 0 elsewhere."""
+        count = len(self.columns)
+        upper = np.where(enabled[:count], INF, 0.0)
+        self.model.changeColsBounds(count, np.arange(self._artificials,
+                                                     self._artificials + count,
+                                                     dtype=np.int32),
+                                    np.zeros(count), upper)
+
+    def solve(self) -> LPSolution:
+        """Solve the LP; raises RuntimeError if HiGHS does not reach an optimum."""
         self.model.run()
         status = self.model.getModelStatus()
         if status != highspy.HighsModelStatus.kOptimal:
             raise RuntimeError(f"HiGHS master LP ended with status {status}")
-        value = float(self.model.getInfo().objective_function_value) if self.columns else 0.0
-        duals = np.maximum(np.asarray(self.model.getSolution().row_dual, dtype=np.float64), 0.0)
-        if duals.size < self.n + len(self.copies):  # no column yet
-            duals = np.zeros(self.n + len(self.copies))
-        return value, duals[: self.n], duals[self.n:]
+        solution = self.model.getSolution()
+        duals = np.asarray(solution.row_dual, dtype=np.float64)
+        values = np.asarray(solution.col_value, dtype=np.float64)
+        n, c = self.n, self.classes
+        return LPSolution(float(self.model.getInfo().objective_function_value),
+                          duals[:n], duals[n:n + c], duals[n + c:],
+                          values[self._artificials:], float(values[:self._artificials].sum()))

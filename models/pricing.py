@@ -1,256 +1,83 @@
-"""Compiled route labelling: exact and beam pricing, and reduced-cost route enumeration.
+"""Pricing and reduced-cost enumeration for one speed class, over the compiled labelling.
 
-One routine, :func:`label_routes`, grows elementary routes from the depot for one speed class,
-breadth first (layer d holds the routes with d targets). A label is a route prefix
-``(last vertex, visited set, time, profit)``; ``profit`` is the sum of the per-vertex values it
-is given (rewards minus duals when pricing). Two rules cut the search:
-
-* labels with the same last vertex and the same visited set live in the same layer and only the
-  fastest is kept (same set, same profit; the faster one has every extension of the slower);
-* a label is dropped when its profit plus a completion bound cannot reach the threshold. The
-  bound is a fractional knapsack over the unvisited targets still reachable from the label,
-  each weighing its service time plus its cheapest incoming leg, against the remaining time.
-
-Vertex ids are those of :class:`etop.Instance` (0 depot, 1..n targets, n+1 end point); a visited
-set is two uint64 words, bit ``i - 1`` for target ``i``, so at most 128 targets. With an end point
-``end_leg[v]`` is the last leg from ``v`` (zero without one); a label is kept only when it can
-still reach the end, so every label is a complete feasible route.
+A :class:`ClassPricer` holds what does not change during a solve (the class's leg times,
+service times, reachable targets, end legs, ng-neighbourhoods); :class:`Restriction` is what a
+branch-and-price node changes (targets the class may not visit, forbidden arcs, targets a
+route may not end at). Route values are ``sum_i values[i]`` over the visits, minus the
+class's dual ``offset`` and the duals of the subset-row cuts it crosses twice (see
+:mod:`etop.models.labelling`).
 """
 
 from __future__ import annotations
 
-import time
+from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-MAX_TARGETS = 128
+from .labelling import (
+    COMPLETE,
+    ENUMERATE,
+    HEURISTIC,
+    PRICE,
+    bitset_words,
+    label_routes,
+    trace_routes,
+)
 
-#: ``label_routes`` status codes.
-COMPLETE = 0  # every label was explored: exact within the threshold
-LABEL_LIMIT = 1  # stopped at max_labels: the routes found are a subset
-DEADLINE = 2  # stopped at the deadline: the routes found are a subset
-
-#: Labels extended between two looks at the clock (a look costs about a microsecond).
-CLOCK_EVERY = 1024
-
-
-@numba.njit(cache=True)
-def now() -> float:
-    """``time.perf_counter()`` from compiled code, so long kernels can honour a deadline."""
-    with numba.objmode(value="float64"):
-        value = time.perf_counter()
-    return value
+#: Targets in each target's initial ng-neighbourhood (besides itself), nearest by leg time.
+NG_SIZE = 8
+#: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
+NG_MAX = 24
 
 
-@numba.njit(cache=True)
-def _has(w0: np.uint64, w1: np.uint64, j: int) -> bool:
-    b = j - 1
-    if b < 64:
-        return (w0 >> np.uint64(b)) & np.uint64(1) != 0
-    return (w1 >> np.uint64(b - 64)) & np.uint64(1) != 0
+@dataclass(frozen=True)
+class Restriction:
+    """One class's share of a node's branching decisions.
 
-
-@numba.njit(cache=True)
-def _completion(v, t, w0, w1, T, service, end_leg, limit, min_end, order, weight, profit):
-    """Fractional-knapsack bound on the profit any extension of the label can still add."""
-    budget = limit - t - min_end
-    total = 0.0
-    if budget <= 0.0:
-        return total
-    for idx in range(order.size):
-        j = order[idx]
-        if _has(w0, w1, j) or t + T[v, j] + service[j] + end_leg[j] > limit:
-            continue
-        wj = weight[j]
-        if wj <= budget:
-            total += profit[j]
-            budget -= wj
-        else:
-            total += profit[j] * budget / wj
-            break
-    return total
-
-
-@numba.njit(cache=True)
-def _grow(array, size):
-    bigger = np.empty(max(2 * array.size, size), dtype=array.dtype)
-    bigger[: array.size] = array
-    return bigger
-
-
-@numba.njit(cache=True)
-def label_routes(T, service, profit, allowed, limit, end_leg, threshold, adaptive, beam,
-                 max_labels, deadline):
-    """Grow every route over ``allowed`` targets whose profit can exceed ``threshold``.
-
-    ``T`` (V x V) leg times of the class, ``service`` and ``profit`` by vertex id, ``allowed``
-    bool by vertex id, ``limit`` = :attr:`etop.Instance.build_limit`. With ``adaptive`` the
-    threshold rises to the midpoint between ``threshold`` and the best profit found (pricing:
-    the maximum is still found exactly) and labels need a profit above it; otherwise labels
-    with profit at least ``threshold`` are output (enumeration). ``beam > 0`` keeps only the
-    ``beam`` most profitable labels of each layer (heuristic). At ``deadline`` (a
-    ``time.perf_counter()`` value, checked every :data:`CLOCK_EVERY` labels) it stops with
-    status DEADLINE.
-    Returns ``(status, best, out, last, parent, time, profit)``: ``out`` are the indices of
-    the output labels, ``best`` the largest profit seen (``-inf`` if none), ``parent`` links a
-    label to its prefix (-1 for the root 0).
+    ``allowed`` bool by vertex id (targets the class may visit), ``travel`` the class's leg
+    times with forbidden arcs at ``inf`` (None: unchanged), ``can_end`` bool by vertex id.
     """
-    V = T.shape[0]
-    n_vertices = allowed.size
-    big = 1e300
-    weight = np.full(n_vertices, big)
-    min_end = big
-    for j in range(1, n_vertices):
-        if not allowed[j]:
-            continue
-        min_end = min(min_end, end_leg[j])
-        for i in range(1, n_vertices):
-            if i != j and allowed[i]:
-                weight[j] = min(weight[j], T[i, j])
-        weight[j] += service[j]
-    if min_end == big:
-        min_end = 0.0
-    candidates = np.array([j for j in range(1, n_vertices) if allowed[j] and profit[j] > 0.0],
-                          dtype=np.int64)
-    ratio = np.empty(candidates.size)
-    for idx in range(candidates.size):
-        j = candidates[idx]
-        ratio[idx] = profit[j] / weight[j] if weight[j] > 0.0 else big
-    order = candidates[np.argsort(-ratio, kind="mergesort")]
 
-    capacity = 4096
-    lab_v = np.zeros(capacity, dtype=np.int32)
-    lab_par = np.full(capacity, -1, dtype=np.int32)
-    lab_t = np.zeros(capacity)
-    lab_p = np.zeros(capacity)
-    lab_w0 = np.zeros(capacity, dtype=np.uint64)
-    lab_w1 = np.zeros(capacity, dtype=np.uint64)
-    count = 1
-    out = np.empty(1024, dtype=np.int64)
-    n_out = 0
-    best = -np.inf
-    base = threshold
-    status = COMPLETE
-    extended = 0
-    layer = np.zeros(1, dtype=np.int64)
-    while layer.size > 0 and status == COMPLETE:
-        seen = {(np.uint64(0), np.uint64(0), np.uint64(0)): 0}
-        nxt = np.empty(max(16, layer.size), dtype=np.int64)
-        n_next = 0
-        for idx in range(layer.size):
-            extended += 1
-            if extended % CLOCK_EVERY == 0 and now() >= deadline:
-                status = DEADLINE
-                break
-            a = layer[idx]
-            v, t, p, w0, w1 = lab_v[a], lab_t[a], lab_p[a], lab_w0[a], lab_w1[a]
-            for j in range(1, V):
-                if j >= n_vertices or not allowed[j] or _has(w0, w1, j):
-                    continue
-                t2 = t + T[v, j] + service[j]
-                if t2 + end_leg[j] > limit:
-                    continue
-                p2 = p + profit[j]
-                if j - 1 < 64:
-                    m0, m1 = w0 | (np.uint64(1) << np.uint64(j - 1)), w1
-                else:
-                    m0, m1 = w0, w1 | (np.uint64(1) << np.uint64(j - 65))
-                reach = p2 + _completion(j, t2, m0, m1, T, service, end_leg, limit, min_end,
-                                         order, weight, profit)
-                if (reach <= threshold) if adaptive else (reach < threshold):
-                    continue
-                key = (np.uint64(j), m0, m1)
-                if key in seen:
-                    b = seen[key]
-                    if lab_t[b] > t2:
-                        lab_t[b] = t2
-                        lab_par[b] = a
-                    continue
-                if count >= max_labels:
-                    status = LABEL_LIMIT
-                    break
-                if count >= lab_v.size:
-                    lab_v, lab_par = _grow(lab_v, count + 1), _grow(lab_par, count + 1)
-                    lab_t, lab_p = _grow(lab_t, count + 1), _grow(lab_p, count + 1)
-                    lab_w0, lab_w1 = _grow(lab_w0, count + 1), _grow(lab_w1, count + 1)
-                lab_v[count], lab_par[count], lab_t[count], lab_p[count] = j, a, t2, p2
-                lab_w0[count], lab_w1[count] = m0, m1
-                seen[key] = count
-                if n_next >= nxt.size:
-                    nxt = _grow(nxt, n_next + 1)
-                nxt[n_next] = count
-                n_next += 1
-                if (p2 > threshold) if adaptive else (p2 >= threshold):
-                    if n_out >= out.size:
-                        out = _grow(out, n_out + 1)
-                    out[n_out] = count
-                    n_out += 1
-                if p2 > best:
-                    best = p2
-                    if adaptive and best > base:
-                        threshold = base + 0.5 * (best - base)
-                count += 1
-            if status != COMPLETE:
-                break
-        layer = nxt[:n_next]
-        if beam > 0 and layer.size > beam:
-            layer = layer[np.argsort(-lab_p[layer], kind="mergesort")[:beam]]
-    return (status, best, out[:n_out].copy(), lab_v[:count].copy(), lab_par[:count].copy(),
-            lab_t[:count].copy(), lab_p[:count].copy())
+    allowed: np.ndarray
+    travel: np.ndarray | None
+    can_end: np.ndarray
 
 
-@numba.njit(cache=True)
-def extract_routes(out, last, parent, time, end_leg, profit_of_out, threshold):
-    """Routes of the output labels whose profit is at least ``threshold``, one per visited set
-    (the fastest). Returns ``(offsets, flat)``: route r is ``flat[offsets[r]:offsets[r+1]]``,
-    target ids in visiting order."""
-    best = {(np.uint64(0), np.uint64(0)): (np.int64(0), 0.0)}
-    del best[(np.uint64(0), np.uint64(0))]
-    for idx in range(out.size):
-        if profit_of_out[idx] < threshold:
-            continue
-        a = out[idx]
-        w0, w1 = np.uint64(0), np.uint64(0)
-        b = a
-        while b > 0:
-            j = last[b] - 1
-            if j < 64:
-                w0 |= np.uint64(1) << np.uint64(j)
-            else:
-                w1 |= np.uint64(1) << np.uint64(j - 64)
-            b = parent[b]
-        total = time[a] + end_leg[last[a]]
-        key = (w0, w1)
-        if key not in best or best[key][1] > total:
-            best[key] = (np.int64(a), total)
-    chosen = np.empty(len(best), dtype=np.int64)
-    size = 0
-    length = 0
-    for value in best.values():
-        chosen[size] = value[0]
-        size += 1
-        b = value[0]
-        while b > 0:
-            length += 1
-            b = parent[b]
-    chosen.sort()
-    offsets = np.zeros(size + 1, dtype=np.int64)
-    flat = np.empty(length, dtype=np.int64)
-    pos = 0
-    for r in range(size):
-        b = chosen[r]
-        depth = 0
-        while b > 0:
-            depth += 1
-            b = parent[b]
-        b = chosen[r]
-        for step in range(depth - 1, -1, -1):
-            flat[pos + step] = last[b]
-            b = parent[b]
-        pos += depth
-        offsets[r + 1] = pos
-    return offsets, flat
+@dataclass(frozen=True)
+class Cuts:
+    """Subset-row cuts in the layout the labelling reads: the cuts of target ``j`` are
+    ``index[ptr[j]:ptr[j + 1]]``; ``dual`` by cut (>= 0)."""
+
+    ptr: np.ndarray
+    index: np.ndarray
+    dual: np.ndarray
+
+    @classmethod
+    def build(cls, n: int, triples: list[tuple[int, int, int]], dual: np.ndarray) -> Cuts:
+        members: list[list[int]] = [[] for _ in range(n + 2)]
+        for s, triple in enumerate(triples):
+            for target in triple:
+                members[target].append(s)
+        ptr = np.zeros(n + 3, dtype=np.int64)
+        ptr[1:] = np.cumsum([len(m) for m in members])
+        index = np.array([s for m in members for s in m], dtype=np.int64)
+        return cls(ptr, index, np.ascontiguousarray(dual, dtype=np.float64))
+
+
+def set_bits(bits: np.ndarray, targets) -> None:
+    """Set the bits of ``targets`` (ids 1..n) in the bitset ``bits``."""
+    for target in targets:
+        b = int(target) - 1
+        bits[b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+
+
+def full_neighbourhoods(n: int, size: int) -> np.ndarray:
+    """``size`` x words bitsets with every target set: elementary routes."""
+    words = np.zeros(bitset_words(n), dtype=np.uint64)
+    words[: n // 64] = np.iinfo(np.uint64).max
+    if n % 64:
+        words[n // 64] = (np.uint64(1) << np.uint64(n % 64)) - np.uint64(1)
+    return np.tile(words, (size, 1))
 
 
 class ClassPricer:
@@ -259,7 +86,8 @@ class ClassPricer:
     ``travel`` is the class's (V x V) leg-time matrix, ``service`` by vertex id, ``reachable``
     the bool mask (by vertex id) of the targets one UAV of the class can serve alone, ``limit``
     :attr:`etop.Instance.build_limit`, ``end_leg`` the last leg to the end point by vertex
-    (zeros without one). Route values are ``sum_i values[i] - offset``.
+    (zeros without one). The ng-neighbourhood of target j starts as j and its
+    :data:`NG_SIZE` nearest targets by leg time (:meth:`forbid_cycle` grows it).
     """
 
     def __init__(self, travel: np.ndarray, service: np.ndarray, reachable: np.ndarray,
@@ -269,50 +97,105 @@ class ClassPricer:
         self.reachable = np.ascontiguousarray(reachable, dtype=np.bool_)
         self.limit = float(limit)
         self.end_leg = np.ascontiguousarray(end_leg, dtype=np.float64)
+        self.n = self.reachable.size - 1
+        n = self.n
+        self.ng = np.zeros((self.travel.shape[0], bitset_words(n)), dtype=np.uint64)
+        self.ng_size = np.zeros(self.travel.shape[0], dtype=np.int64)
+        legs = self.travel[1:n + 1, 1:n + 1] + self.travel[1:n + 1, 1:n + 1].T
+        np.fill_diagonal(legs, np.inf)
+        size = min(NG_SIZE, n - 1)
+        nearest = (np.argpartition(legs, size - 1, axis=1)[:, :size] + 1 if size > 0
+                   else np.zeros((n, 0), dtype=np.int64))
+        for j in range(1, n + 1):
+            set_bits(self.ng[j], [j, *nearest[j - 1]])
+            self.ng_size[j] = size + 1
+        self.elementary = full_neighbourhoods(n, self.travel.shape[0])
+        self.no_cuts = Cuts.build(n, [], np.zeros(0))
 
-    def _run(self, values: np.ndarray, allowed: np.ndarray, threshold: float, adaptive: bool,
-             beam: int, max_labels: int, deadline: float):
-        return label_routes(self.travel, self.service, values, allowed, self.limit,
-                            self.end_leg, float(threshold), adaptive, int(beam),
-                            int(max_labels), float(deadline))
+    def unrestricted(self) -> Restriction:
+        return Restriction(self.reachable, None, np.ones(self.n + 1, dtype=np.bool_))
 
-    def price(self, values: np.ndarray, offset: float, *, eps: float, beam: int,
-              max_labels: int, max_columns: int,
+    def forbid_cycle(self, route: tuple[int, ...]) -> bool:
+        """Grow the neighbourhoods so that the cycles of ``route`` (a target visited twice) are
+        no longer ng-feasible; False when nothing could be added (at :data:`NG_MAX`)."""
+        grown = False
+        last_seen: dict[int, int] = {}
+        for pos, target in enumerate(route):
+            if target in last_seen:
+                b = target - 1
+                bit = np.uint64(1) << np.uint64(b & 63)
+                for other in route[last_seen[target] + 1:pos]:
+                    if not self.ng[other, b >> 6] & bit and self.ng_size[other] < NG_MAX:
+                        self.ng[other, b >> 6] |= bit
+                        self.ng_size[other] += 1
+                        grown = True
+            last_seen[target] = pos
+        return grown
+
+    def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
+               deadline, elementary):
+        travel = self.travel if restriction.travel is None else restriction.travel
+        allowed = restriction.allowed
+        if mode != ENUMERATE and restriction.travel is None:
+            # With triangle-inequality times a target of value <= 0 never improves a route
+            # (a forced arc may need one, so not at nodes that restrict arcs).
+            allowed = allowed & (values > 0.0)
+        return label_routes(travel, self.service, values, allowed, restriction.can_end,
+                            self.end_leg, self.limit, self.elementary if elementary else self.ng,
+                            cuts.ptr, cuts.index, cuts.dual, cuts.dual.size,
+                            float(offset + threshold), mode, int(max_labels), float(deadline))
+
+    def price(self, values: np.ndarray, offset: float, *, eps: float,
+              restriction: Restriction | None = None, cuts: Cuts | None = None,
+              heuristic: bool = False, max_labels: int, max_columns: int,
               deadline: float = np.inf) -> tuple[bool, float, list[tuple[int, ...]]]:
-        """Routes whose value ``sum values - offset`` exceeds ``eps``, best first (at most
-        ``max_columns``). Only targets of positive value are used: with triangle-inequality
-        times a target of value <= 0 never improves a route. Returns ``(exact, best, routes)``
-        where, when ``exact`` (no beam, no label limit, not stopped at ``deadline``), ``best``
-        is an upper bound on the best route value (at least ``eps``)."""
+        """ng-routes whose value exceeds ``eps``, best first (at most ``max_columns``).
+
+        Returns ``(exact, best, routes)``: when ``exact`` (not heuristic, no label limit, not
+        stopped at ``deadline``) ``best`` is an upper bound on every ng-route's value, so on
+        every elementary route's (at least ``eps``).
+        """
+        restriction = restriction or self.unrestricted()
+        cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        allowed = self.reachable & (values > 0.0)
-        status, best, out, last, parent, time, profit = self._run(
-            values, allowed, offset + eps, True, beam, max_labels, deadline)
-        exact = status == COMPLETE and beam <= 0
+        status, best, out, last, parent, profit = self._label(
+            values, offset, eps, restriction, cuts, HEURISTIC if heuristic else PRICE,
+            max_labels, deadline, False)
         routes: list[tuple[int, ...]] = []
         if out.size:
             gains = profit[out] - offset
-            order = np.argsort(-gains, kind="mergesort")
-            offsets, flat = extract_routes(out[order], last, parent, time, self.end_leg,
-                                           gains[order], eps)
-            scored = sorted(((float(values[flat[offsets[r]:offsets[r + 1]]].sum()),
-                              tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]]))
-                             for r in range(offsets.size - 1)), key=lambda item: -item[0])
-            routes = [route for _, route in scored[:max_columns]]
+            order = np.argsort(-gains, kind="mergesort")[: 4 * max_columns]
+            offsets, flat = trace_routes(out[order], last, parent)
+            seen: set[tuple[int, ...]] = set()
+            for r in range(offsets.size - 1):
+                route = tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
+                key = tuple(sorted(route))
+                if key not in seen:
+                    seen.add(key)
+                    routes.append(route)
+                if len(routes) >= max_columns:
+                    break
+        exact = status == COMPLETE and not heuristic
         return exact, max(float(best) - offset, eps), routes
 
     def enumerate(self, values: np.ndarray, offset: float, threshold: float, *,
+                  restriction: Restriction | None = None, cuts: Cuts | None = None,
                   max_labels: int,
                   deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]]]:
-        """Every route (one order per visited set) with ``sum values - offset >= threshold``,
-        over all reachable targets. Returns ``(complete, routes)``; ``complete`` is False when
-        the label limit or ``deadline`` stopped the search."""
+        """Every elementary route (one order per visited set) with ``value >= threshold``.
+        Returns ``(complete, routes)``; ``complete`` is False when the label limit or
+        ``deadline`` stopped the search."""
+        restriction = restriction or self.unrestricted()
+        cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        status, _, out, last, parent, time, profit = self._run(
-            values, self.reachable, offset + threshold, False, 0, max_labels, deadline)
+        status, _, out, last, parent, _ = self._label(
+            values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
+            True)
         if status != COMPLETE:
             return False, []
-        offsets, flat = extract_routes(out, last, parent, time, self.end_leg,
-                                       profit[out] - offset, threshold)
-        return True, [tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
-                      for r in range(offsets.size - 1)]
+        offsets, flat = trace_routes(out, last, parent)
+        routes: dict[frozenset[int], tuple[int, ...]] = {}
+        for r in range(offsets.size - 1):
+            route = tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
+            routes.setdefault(frozenset(route), route)
+        return True, list(routes.values())

@@ -13,7 +13,7 @@ from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance
 import etop
 from etop import EtopError, Instance, evaluate
 
-QUICK = {"search_seconds": 0.2}
+QUICK = {"incumbent_iterations": 200}
 
 
 def _check(instance: Instance, result: etop.Result) -> None:
@@ -22,8 +22,8 @@ def _check(instance: Instance, result: etop.Result) -> None:
     assert evaluation.feasible, evaluation.violations
     assert evaluation.reward == result.reward
     assert result.bound is not None and result.bound >= result.reward - 1e-9
-    for key in ("bound_source", "lp_bound", "gap", "columns", "enumerated_routes", "proof",
-                "seconds_finish"):
+    for key in ("bound_source", "lp_bound", "root_bound", "gap", "columns", "enumerated_routes",
+                "proof", "nodes", "cuts", "seconds_finish"):
         assert key in result.stats
 
 
@@ -38,7 +38,7 @@ def test_agrees_with_brute_force_on_random_tiny_instances(end_point: bool) -> No
                                         tmax=instance.tmax * 1.5)
         optimum, _ = brute_force_optimum(instance)
         # Odd runs start from nothing, so column generation and enumeration do the work.
-        params = QUICK if i % 2 == 0 else {"incumbent_method": "none", "search_seconds": 0.0}
+        params = QUICK if i % 2 == 0 else {"incumbent_method": "none"}
         result = etop.solve(instance, "exact", **params)
         _check(instance, result)
         assert result.status == "optimal", (i, result.stats)
@@ -78,7 +78,7 @@ def test_column_generation_lp_equals_the_lp_over_all_routes(seed: int) -> None:
     instance = etop.generate("small", seed, num_uavs=3, num_targets=10, map_size=1600)
     if seed % 2:
         instance = instance.replace(end=(150.0, -100.0))
-    result = etop.solve(instance, "exact", incumbent_method="none", search_seconds=0.0)
+    result = etop.solve(instance, "exact", incumbent_method="none")
     _check(instance, result)
     assert result.stats["bound_source"] in ("cg_lp", "optimum")
     assert result.stats["lp_bound"] == pytest.approx(_all_routes_lp(instance), abs=1e-5)
@@ -98,8 +98,8 @@ def test_proof_by_floor_of_the_lp_bound() -> None:
 
 
 def test_proof_by_enumeration() -> None:
-    instance = _small("small-09")
-    result = etop.solve(instance, "exact", **QUICK)
+    instance = _small("small-09")  # (its cuts alone would prove it)
+    result = etop.solve(instance, "exact", cuts=False, **QUICK)
     _check(instance, result)
     assert (result.status, result.stats["proof"]) == ("optimal", "enumeration")
     assert result.stats["enumerated_routes"] > 0
@@ -114,48 +114,115 @@ def test_proof_by_collecting_every_reachable_target() -> None:
     assert result.reward == instance.reachable_reward == result.bound
 
 
-def test_enumeration_limit_gives_a_valid_bound_and_feasible_status() -> None:
+def test_without_enumeration_branching_proves_the_optimum() -> None:
     instance = _small("small-09")
     proven = etop.solve(instance, "exact", **QUICK)
-    result = etop.solve(instance, "exact", max_enumerated_routes=0, **QUICK)
+    result = etop.solve(instance, "exact", max_enumerated_routes=0, cuts=False,
+                        incumbent_method="none")
+    _check(instance, result)
+    assert result.status == "optimal" and result.reward == proven.reward
+    assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
+
+
+def test_node_limit_gives_a_valid_bound_and_feasible_status() -> None:
+    instance = _small("small-09")
+    proven = etop.solve(instance, "exact", **QUICK)
+    result = etop.solve(instance, "exact", max_enumerated_routes=0, cuts=False, max_nodes=1,
+                        incumbent_method="none")
     _check(instance, result)
     # The solver's own limit, not the clock, ended the run.
     assert result.status == "feasible" and result.stats["proof"] is None
     assert result.bound >= proven.reward
-    assert result.stats["bound_source"] == "cg_lp"
 
 
-def test_time_limit_is_respected_with_a_valid_bound() -> None:
-    instance = _small("small-05")
-    proven = etop.solve(instance, "exact", **QUICK)
-    assert proven.status == "optimal"
-    start = time.perf_counter()
-    result = etop.solve(instance, "exact", time_limit=0.05, incumbent_method="none")
-    elapsed = time.perf_counter() - start
-    _check(instance, result)
-    assert elapsed <= 0.05 + max(1.0, 0.05 * 0.05)  # the limit, with the allowed slack
-    assert result.status in ("time_limit", "optimal")
-    assert result.bound >= proven.reward
+def _fractional_tiny_instances(count: int, seed: int):
+    """Tiny instances whose root LP (without cuts) is above the optimum: only branching (or
+    enumeration) can prove them. With their brute-force optimum."""
+    rng = np.random.default_rng(seed)
+    found = []
+    while len(found) < count:
+        instance = random_tiny_instance(rng)
+        optimum, _ = brute_force_optimum(instance)
+        root = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
+                          max_enumerated_routes=0, max_nodes=1)
+        if root.stats["root_bound"] is not None and root.stats["root_bound"] >= optimum + 1.0:
+            found.append((instance, optimum))
+    return found
 
 
-def test_time_limit_holds_on_a_chao_instance_with_long_routes() -> None:
-    # 100 targets on routes of some 30: the labelling, the search's 2-opt and the packing
-    # MIPs all outlast a short limit unless each checks the clock.
-    instance = etop.chao.load("p4.3.f")
-    limit = 3.0
+def test_branch_and_price_alone_matches_brute_force_on_fractional_instances() -> None:
+    for instance, optimum in _fractional_tiny_instances(15, seed=21):
+        result = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
+                            max_enumerated_routes=0)
+        _check(instance, result)
+        assert result.status == "optimal" and result.reward == pytest.approx(optimum)
+        assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
+
+
+def test_bound_is_valid_wherever_the_tree_search_stops() -> None:
+    # Stopping after 1, 2, ... nodes reports the best open node's bound: never below the
+    # optimum, and equal to it once the tree is closed.
+    for instance, optimum in _fractional_tiny_instances(6, seed=22):
+        for max_nodes in range(1, 40):
+            result = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
+                                max_enumerated_routes=0, max_nodes=max_nodes)
+            _check(instance, result)
+            assert result.bound >= optimum - 1e-9, (instance.name, max_nodes)
+            if result.status == "optimal":
+                assert result.bound == pytest.approx(optimum)
+                break
+        else:
+            pytest.fail(f"{instance.name}: not closed in 40 nodes")
+
+
+def test_ng_route_cycles_are_forbidden_where_they_spoil_the_bound(monkeypatch) -> None:
+    # With ng-neighbourhoods of the target alone, routes may revisit targets; the root then
+    # grows the neighbourhoods of the cycles the LP uses, and the optimum stays exact.
+    from etop.models import pricing
+    monkeypatch.setattr(pricing, "NG_SIZE", 0)
+    rng = np.random.default_rng(23)
+    grown = 0
+    for i in range(25):
+        instance = random_tiny_instance(rng, f"tiny-{i}")
+        optimum, _ = brute_force_optimum(instance)
+        result = etop.solve(instance, "exact", incumbent_method="none")
+        _check(instance, result)
+        assert result.status == "optimal" and result.reward == pytest.approx(optimum), i
+        grown += result.stats.get("ng_growth_rounds") or 0
+    assert grown > 0
+
+
+def test_subset_row_cuts_are_valid_and_tighten_the_root() -> None:
+    tighter = 0
+    for instance, optimum in _fractional_tiny_instances(10, seed=24):
+        plain = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
+                           max_enumerated_routes=0, max_nodes=1)
+        cut = etop.solve(instance, "exact", incumbent_method="none", max_enumerated_routes=0,
+                         max_nodes=1)
+        _check(instance, cut)
+        assert cut.stats["root_bound"] >= optimum - 1e-6
+        assert cut.stats["root_bound"] <= plain.stats["root_bound"] + 1e-6
+        tighter += cut.stats["root_bound"] < plain.stats["root_bound"] - 1e-6
+    assert tighter > 0
+
+
+def test_a_300_target_instance_is_solved_within_its_limit_with_a_valid_bound() -> None:
+    # Bitsets are sized to n: no target limit; the clock stops the pricing in time.
+    instance = etop.suite_instance("xl-tight-00")
+    limit = 10.0
+    etop.solve(etop.suite_instance("small-00"), "exact")  # compiled before the clock
     start = time.perf_counter()
     result = etop.solve(instance, "exact", time_limit=limit)
     elapsed = time.perf_counter() - start
     _check(instance, result)
     assert elapsed <= limit + max(1.0, 0.05 * limit)
-    assert result.status in ("time_limit", "optimal")
+    assert result.status == "time_limit" and result.reward > 0
 
 
 def test_no_time_limit_gives_a_plan_that_does_not_depend_on_the_clock() -> None:
-    # medium-00 is not proven: the solver ends by its own label limit, after searching.
-    instance = _small("medium-00")
+    instance = _small("small-05")
     runs = [etop.solve(instance, "exact") for _ in range(2)]
-    assert runs[0].status == runs[1].status == "feasible"
+    assert runs[0].status == runs[1].status == "optimal"
     assert runs[0].routes == runs[1].routes
 
 
@@ -185,19 +252,13 @@ def test_non_integer_rewards_use_the_lp_value_itself() -> None:
         instance = random_tiny_instance(rng)
         instance = instance.replace(reward=instance.reward + 0.25 * rng.random(instance.n))
         optimum, _ = brute_force_optimum(instance)
-        result = etop.solve(instance, "exact", incumbent_method="none", search_seconds=0.0)
+        result = etop.solve(instance, "exact", incumbent_method="none")
         _check(instance, result)
         assert result.status == "optimal" and result.reward == pytest.approx(optimum), i
 
 
-def test_too_many_targets_is_an_etop_error() -> None:
-    instance = etop.generate("small", 0, num_targets=129)
-    with pytest.raises(EtopError, match="at most 128"):
-        etop.solve(instance, "exact")
-
-
 def test_same_input_same_plan() -> None:
     instance = _small("small-08")
-    runs = [etop.solve(instance, "exact", search_seconds=0.0) for _ in range(2)]
+    runs = [etop.solve(instance, "exact") for _ in range(2)]
     assert runs[0].routes == runs[1].routes and runs[0].reward == runs[1].reward
     assert list(itertools.chain(*runs[0].routes))

@@ -73,7 +73,7 @@ def test_greedy_plan_is_the_same_without_a_limit_as_with_a_generous_one():
 
 @pytest.mark.parametrize("method", ["exact", "mip", "aco", "ortools"])
 def test_a_method_refuses_an_instance_too_large_for_it_in_one_cli_line(method, tmp_path):
-    # 2300 targets, 15 UAVs of 3 speeds: past exact's 128, mip's 1000, the 2 GB of aco's
+    # 2300 targets, 15 UAVs of 3 speeds: past exact's 1000, mip's 1000, the 2 GB of aco's
     # pheromone matrices (n <= 2213) and ortools' 20 million matrix entries (n <= 2234).
     path = tmp_path / "big.json"
     etop.save_instance(etop.generate("large", 0, num_targets=2300), path)

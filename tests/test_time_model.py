@@ -18,7 +18,7 @@ import etop
 from etop.evaluate import route_time
 from etop.heuristics import aco, decode, greedy, ortools_routing
 from etop.heuristics.search import SearchData, kernels
-from etop.models import flow_mip, pricing, route_search
+from etop.models import flow_mip, pricing
 
 
 def _instances():
@@ -68,14 +68,25 @@ def test_alns_kernels(instance):
                                       abs=1e-9)
 
 
-def test_exact_solvers_route_search(instance):
+def test_exact_pricing_routes_fit_the_time_limit(instance):
+    # The ng-route labelling sums leg and service times its own way; every elementary
+    # route it prices must fit as the evaluator sums it.
     rng = np.random.default_rng(2)
-    end = instance.n + 1 if instance.end is not None else -1
-    for k, route in _random_routes(instance, rng):
-        array = np.array(route, dtype=np.int64)
-        got = route_search._route_time(instance.leg_times(k), instance.service_with_depot,
-                                       array, array.size, end)
-        assert got == pytest.approx(route_time(instance, k, route), rel=1e-12)
+    n = instance.n
+    for k in range(instance.num_uavs):
+        end_leg = (instance.leg_times(k)[: n + 1, n + 1] if instance.end is not None
+                   else np.zeros(n + 1))
+        pricer = pricing.ClassPricer(instance.leg_times(k)[: n + 1, : n + 1],
+                                     instance.service_with_depot[: n + 1],
+                                     np.concatenate([[False], instance.reachable[k]]),
+                                     instance.build_limit, end_leg)
+        values = np.concatenate([[0.0], rng.random(n) * 10])
+        exact, _, routes = pricer.price(values, 0.0, eps=1e-6, max_labels=10**6,
+                                        max_columns=50)
+        assert exact and routes
+        for route in routes:
+            if len(set(route)) == len(route):
+                assert route_time(instance, k, list(route)) <= instance.build_limit + 1e-9
 
 
 def test_flow_mip_leg_coefficients(instance):

@@ -1,0 +1,462 @@
+"""Branch-and-price over the set-packing master: the search driver of the exact solver.
+
+Parts, each in its own module: the master LP (:mod:`.master`), the ng-route pricing
+(:mod:`.pricing` over :mod:`.labelling`), subset-row cuts (:mod:`.cuts`), the branching
+decisions (:mod:`.branching`). This module ties them together:
+
+* :meth:`BranchAndPrice.column_generation` solves a node's LP: heuristic pricing first, exact
+  pricing to prove the LP optimum; after every exact round the Lagrangian bound
+  ``z_RMP + sum_c upper_c max(0, best reduced profit of c)`` may prune the node early.
+* At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods and
+  violated subset-row cuts are added, both followed by more column generation.
+* At every node whose gap is small enough, reduced-cost enumeration lists every route that
+  could be part of a better plan (reduced profit at least ``incumbent + 1 - z_LP`` with
+  integer rewards) and the set-packing MIP over them closes the node.
+* Otherwise the node is split (:func:`.branching.branch`); open nodes are explored best
+  bound first, and the global bound is the best open node's bound: valid at every moment.
+
+The incumbent is the best plan the evaluator accepts from: a warm start, the registered
+heuristic, an integral LP optimum, the set-packing MIP over the generated columns, an
+enumeration MIP.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from etop.evaluate import evaluate
+from etop.instance import Instance
+from etop.packing import solve_packing
+from etop.plan import Plan
+
+from .branching import FRACTIONAL, Node, branch
+from .cuts import violated_triples
+from .master import Column, LPSolution, RouteMaster
+from .pricing import ClassPricer, Cuts
+
+PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
+BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
+#: Column generation prices exactly at least every this many rounds: the Lagrangian bound
+#: it gives keeps a valid bound coming while the LP is still far from converged.
+EXACT_PRICING_EVERY = 10
+#: Labels of one heuristic pricing call (its routes are a subset, so any cap is safe).
+HEURISTIC_LABELS = 200_000
+#: Rounds of subset-row separation at the root, cuts per round, cuts in all.
+CUT_ROUNDS = 8
+CUTS_PER_ROUND = 30
+MAX_CUTS = 150
+#: Separation stops when a round raises the root bound by less than this share of the gap.
+CUT_MIN_PROGRESS = 0.02
+#: Rounds of ng-neighbourhood growth at the root.
+NG_ROUNDS = 10
+#: A node is enumerated when its gap ``z_LP - incumbent`` is at most this share of z_LP and
+#: at most half the smallest gap an enumeration already failed at ...
+ENUMERATION_GAP = 0.02
+#: ... with at most this many labels per class (at the root: ``max_labels``).
+NODE_ENUMERATION_LABELS = 100_000
+#: The root's enumeration stops at this many labels per class (or ``max_labels``).
+ROOT_ENUMERATION_LABELS = 1_000_000
+#: The set-packing MIP over the generated columns runs at the root and every this many
+#: nodes, for at most this many seconds (with a time limit) or HiGHS nodes (without one, so
+#: that the solver stays deterministic).
+COLUMN_MIP_EVERY = 50
+COLUMN_MIP_SECONDS = 2.0
+COLUMN_MIP_NODES = 500
+#: Without a time limit a set-packing MIP still stops after this many seconds.
+PACKING_SECONDS = 30.0
+
+
+class Clock:
+    """Elapsed time, the time limit, and the seconds charged to each phase."""
+
+    def __init__(self, time_limit: float | None) -> None:
+        self.start = time.perf_counter()
+        self.limit = time_limit
+        self.deadline = math.inf if time_limit is None else self.start + time_limit
+        self.phases: dict[str, float] = {}
+        self._mark = self.start
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def remaining(self) -> float:
+        return math.inf if self.limit is None else self.limit - self.elapsed()
+
+    def expired(self) -> bool:
+        return self.remaining() <= 0
+
+    def packing_seconds(self) -> float:
+        """HiGHS time for a set-packing MIP: what is left, at most :data:`PACKING_SECONDS`."""
+        return max(0.01, min(self.remaining(), PACKING_SECONDS))
+
+    def phase(self, name: str) -> None:
+        """Charge the time since the last call to phase ``name``."""
+        now = time.perf_counter()
+        self.phases[name] = round(self.phases.get(name, 0.0) + now - self._mark, 4)
+        self._mark = now
+
+
+class Problem:
+    """The instance seen by speed class: pricers, copies, UAV indices."""
+
+    def __init__(self, instance: Instance) -> None:
+        n = instance.n
+        self.instance = instance
+        self.classes = instance.speed_classes()
+        self.copies = [len(uavs) for _, uavs in self.classes]
+        self.class_of = np.empty(instance.num_uavs, dtype=np.int64)
+        self.pricers: list[ClassPricer] = []
+        limit = instance.build_limit
+        for c, (_, uavs) in enumerate(self.classes):
+            self.class_of[uavs] = c
+            travel = instance.leg_times(uavs[0])
+            end_leg = travel[: n + 1, n + 1] if instance.end is not None else np.zeros(n + 1)
+            reachable = np.concatenate([[False], instance.reachable[uavs[0]]])
+            self.pricers.append(ClassPricer(travel[: n + 1, : n + 1],
+                                            instance.service_with_depot[: n + 1], reachable,
+                                            limit, end_leg))
+        self.rewards = np.asarray(instance.reward, dtype=np.float64)
+
+    def columns_of(self, plan: Plan) -> list[Column]:
+        return [(int(self.class_of[k]), tuple(route)) for k, route in enumerate(plan.routes)
+                if route]
+
+    def plan_of(self, columns: Sequence[Column]) -> Plan:
+        """Routes assigned to the actual UAVs of their class, in class order."""
+        routes: list[tuple[int, ...]] = [()] * self.instance.num_uavs
+        used = [0] * len(self.classes)
+        for cls, route in columns:
+            routes[self.classes[cls][1][used[cls]]] = tuple(route)
+            used[cls] += 1
+        return Plan(routes)
+
+
+class Incumbent:
+    """The best plan so far; every plan is judged by the evaluator."""
+
+    def __init__(self, instance: Instance, clock: Clock) -> None:
+        self.instance = instance
+        self.clock = clock
+        self.plan = Plan.empty(instance.num_uavs)
+        self.reward = 0.0
+        self.history: list[list[float]] = []
+
+    def offer(self, plan: Plan | None) -> bool:
+        """Keep ``plan`` if it is feasible and better; True if it was kept."""
+        if plan is None:
+            return False
+        evaluation = evaluate(self.instance, plan)
+        if evaluation.feasible and evaluation.reward > self.reward + 1e-9:
+            self.plan, self.reward = plan, evaluation.reward
+            self.history.append([round(self.clock.elapsed(), 4), evaluation.reward])
+            return True
+        return False
+
+
+@dataclass
+class NodeResult:
+    """What column generation found at a node: ``bound`` valid for the node, ``lp`` the last
+    LP optimum; ``converged`` when the LP optimum is proven (exact pricing found nothing),
+    False when the Lagrangian bound pruned the node first."""
+
+    bound: float
+    lp: LPSolution
+    converged: bool
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The tuning knobs a user may change (see :func:`etop.models.route_exact.solve_exact`)."""
+
+    max_enumerated_routes: int
+    max_labels: int
+    max_nodes: int
+    columns_per_class: int
+    cuts: bool
+
+
+class BranchAndPrice:
+    """One solve: the master, the tree, the incumbent, the figures for ``stats``."""
+
+    def __init__(self, problem: Problem, incumbent: Incumbent, clock: Clock,
+                 settings: Settings) -> None:
+        self.problem = problem
+        self.incumbent = incumbent
+        self.clock = clock
+        self.settings = settings
+        self.integral = problem.instance.has_integer_rewards
+        self.master = RouteMaster(problem.rewards, problem.copies)
+        for c, pricer in enumerate(problem.pricers):
+            for target in np.flatnonzero(pricer.reachable):
+                self.master.add(c, (int(target),))
+        self.add_plan_columns(incumbent.plan)
+        self.cuts = Cuts.build(problem.instance.n, [], np.zeros(0))
+        self.stats: dict = {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
+                            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0}
+        self.unresolved: list[float] = []  # bounds of nodes a label limit left open
+        self.root_enumerated = False  # the root's enumeration closed the tree
+        self.failed_enumeration_gap = math.inf
+
+    # ---- helpers ---------------------------------------------------------------------------
+    def add_plan_columns(self, plan: Plan) -> None:
+        for cls, route in self.problem.columns_of(plan):
+            self.master.add(cls, route)
+
+    def cutoff(self) -> float:
+        """A node whose bound is at most this cannot hold a better plan."""
+        best = self.incumbent.reward
+        return best + 1.0 - BOUND_EPS if self.integral else best + BOUND_EPS
+
+    def rounded(self, value: float) -> float:
+        """A bound rounded down to the next integer when rewards are integers."""
+        return math.floor(value + BOUND_EPS) if self.integral else value + BOUND_EPS
+
+    def _values(self, lp: LPSolution) -> np.ndarray:
+        return np.concatenate([[0.0], self.problem.rewards - lp.pi])
+
+    def _cut_view(self, lp: LPSolution) -> Cuts:
+        # A cut whose dual is zero changes no route's value: the labelling skips it.
+        active = np.flatnonzero(lp.sigma > BOUND_EPS)
+        return Cuts.build(self.problem.instance.n, [self.master.triples[s] for s in active],
+                          lp.sigma[active])
+
+    # ---- column generation ---------------------------------------------------------------
+    def column_generation(self, node: Node) -> NodeResult | None:
+        """Solve the node's LP; None when the clock or a label limit stopped the pricing."""
+        problem, master = self.problem, self.master
+        master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
+        master.set_columns(node.allows(master.columns))
+        restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
+                        for c, pricer in enumerate(problem.pricers)]
+        bound = node.bound
+        since_exact = 0  # heuristic rounds since the last exact one
+        while True:
+            heuristic = since_exact < EXACT_PRICING_EVERY
+            if self.clock.expired():
+                return None
+            self.stats["cg_iterations"] += 1
+            lp = master.solve()
+            values = self._values(lp)
+            cuts = self._cut_view(lp)
+            added = 0
+            exact = True
+            best_gain = np.zeros(len(problem.pricers))
+            for c, pricer in enumerate(problem.pricers):
+                found_exact, gain, routes = pricer.price(
+                    values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c], cuts=cuts,
+                    heuristic=heuristic,
+                    max_labels=HEURISTIC_LABELS if heuristic else self.settings.max_labels,
+                    max_columns=self.settings.columns_per_class, deadline=self.clock.deadline)
+                exact &= found_exact
+                best_gain[c] = gain
+                # (every priced route obeys the node: the restriction is the node's graph)
+                added += sum(master.add(c, route) for route in routes)
+            since_exact = since_exact + 1 if heuristic else 0
+            if heuristic and not added:
+                since_exact = EXACT_PRICING_EVERY
+                continue
+            if exact and not heuristic:
+                lagrangian = lp.value + float((node.class_upper
+                                               * np.maximum(0.0, best_gain)).sum())
+                bound = min(bound, lagrangian + BOUND_EPS)
+                if self.rounded(bound) < self.cutoff():
+                    return NodeResult(bound, lp, False)
+            if not added:
+                if not exact:  # a label limit or the deadline stopped the exact pricing
+                    return None
+                return NodeResult(min(bound, lp.value + BOUND_EPS), lp, True)
+
+    # ---- root-only strengthening ----------------------------------------------------------
+    def grow_ng(self, lp: LPSolution) -> bool:
+        """Forbid the cycles of the LP optimum's ng-routes; True if a neighbourhood grew."""
+        grown = False
+        for p in np.flatnonzero(lp.z > FRACTIONAL):
+            if not self.master.elementary[p]:
+                cls, route = self.master.columns[p]
+                grown |= self.problem.pricers[cls].forbid_cycle(route)
+        return grown
+
+    def add_cuts(self, lp: LPSolution) -> int:
+        room = MAX_CUTS - len(self.master.triples)
+        if room <= 0:
+            return 0
+        triples = violated_triples(self.master.columns, lp.z, self.problem.instance.n,
+                                   limit=min(room, CUTS_PER_ROUND),
+                                   known=set(self.master.triples))
+        for triple in triples:
+            self.master.add_cut(triple)
+        self.stats["cuts"] = len(self.master.triples)
+        return len(triples)
+
+    def strengthen_root(self, root: Node, result: NodeResult) -> NodeResult | None:
+        """ng growth and subset-row cuts at the root, each followed by column generation."""
+        for _ in range(NG_ROUNDS):
+            if not result.converged or not self.grow_ng(result.lp):
+                break
+            self.stats["ng_growth_rounds"] += 1
+            result = self.column_generation(root)
+            if result is None:
+                return None
+        self.stats["lp_bound"] = round(result.bound, 6)
+        if not self.settings.cuts:
+            return result
+        for _ in range(CUT_ROUNDS):
+            if not result.converged or self.rounded(result.bound) < self.cutoff():
+                break
+            before = result.bound
+            added = self.add_cuts(result.lp)
+            if not added:
+                break
+            self.clock.phase("root_column_generation")
+            result = self.column_generation(root)
+            self.clock.phase("cuts")
+            if result is None:
+                return None
+            gap = max(before - self.incumbent.reward, 1e-9)
+            if before - result.bound < CUT_MIN_PROGRESS * gap:
+                # The round did not pay: its cuts would only slow every later pricing.
+                self.master.remove_cuts(added)
+                self.stats["cuts"] = len(self.master.triples)
+                result = self.column_generation(root)
+                break
+        return result
+
+    # ---- incumbents -----------------------------------------------------------------------
+    def column_mip(self) -> None:
+        """The set-packing MIP over the elementary columns generated so far."""
+        if self.clock.expired():
+            return
+        columns = [column for column, elementary in zip(self.master.columns,
+                                                         self.master.elementary, strict=True)
+                   if elementary]
+        _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, columns,
+                                     time_limit=None if self.clock.limit is None
+                                     else min(COLUMN_MIP_SECONDS, self.clock.packing_seconds()),
+                                     max_nodes=COLUMN_MIP_NODES)
+        if self.incumbent.offer(self.problem.plan_of(chosen)):
+            self.add_plan_columns(self.incumbent.plan)
+
+    def integral_plan(self, lp: LPSolution) -> Plan | None:
+        """The LP optimum as a plan when it is integral (and needs no artificial)."""
+        z = lp.z
+        used = np.flatnonzero(z > FRACTIONAL)
+        if lp.artificial > FRACTIONAL or np.any(np.abs(z[used] - 1.0) > FRACTIONAL):
+            return None
+        columns = [self.master.columns[p] for p in used]
+        if not all(self.master.elementary[p] for p in used):
+            return None
+        return self.problem.plan_of(columns)
+
+    # ---- enumeration ----------------------------------------------------------------------
+    def enumerate_node(self, node: Node, result: NodeResult, label_cap: int) -> bool | None:
+        """Enumerate the routes that could beat the incumbent at ``node`` and pack them: True
+        when that closes the node, None when a limit stopped it."""
+        lp = result.lp
+        threshold = (self.cutoff() - lp.value - PRICING_EPS * self.problem.instance.num_uavs
+                     - BOUND_EPS)
+        values = self._values(lp)
+        cuts = self._cut_view(lp)
+        pool: list[Column] = []
+        for c, pricer in enumerate(self.problem.pricers):
+            restriction = node.restriction(c, pricer.reachable, pricer.travel)
+            complete, routes = pricer.enumerate(values, lp.mu[c], threshold,
+                                                restriction=restriction, cuts=cuts,
+                                                max_labels=label_cap,
+                                                deadline=self.clock.deadline)
+            pool.extend((c, route) for route in routes)
+            self.stats["enumerated_routes"] = max(self.stats["enumerated_routes"], len(pool))
+            if (not complete or len(pool) > self.settings.max_enumerated_routes
+                    or self.clock.expired()):
+                return None
+        proven, _, chosen = solve_packing(
+            self.problem.rewards, self.problem.copies, pool,
+            time_limit=None if self.clock.limit is None else max(0.01, self.clock.remaining()))
+        if self.incumbent.offer(self.problem.plan_of(chosen)):
+            self.add_plan_columns(self.incumbent.plan)
+        return proven or None
+
+    # ---- the tree -------------------------------------------------------------------------
+    def run(self, upper_bound: float) -> tuple[str, float]:
+        """Search the tree; returns ``(outcome, bound)`` with outcome ``optimal`` (tree
+        closed), ``time_limit`` or ``limit`` (a node or label limit left nodes open) and a
+        bound valid for the whole instance."""
+        root = Node.root(self.problem.instance.n, self.problem.copies, upper_bound)
+        # best bound first; among equal bounds the deepest (a dive towards a plan)
+        heap: list[tuple[float, int, int, Node]] = [(-upper_bound, 0, 0, root)]
+        serial = 1
+        while heap:
+            if self.clock.expired():
+                return "time_limit", self._bound(heap)
+            if self.stats["nodes"] >= self.settings.max_nodes:
+                return "limit", self._bound(heap)
+            *_, node = heapq.heappop(heap)
+            if self.rounded(node.bound) < self.cutoff():
+                continue
+            self.stats["nodes"] += 1
+            self.stats["max_depth"] = max(self.stats["max_depth"], node.depth)
+            children = self.process(node)
+            if children is None:  # stopped before the node's LP was proven
+                self.unresolved.append(node.bound)
+                if self.clock.expired():
+                    return "time_limit", self._bound(heap)
+                continue
+            for child in children:
+                heapq.heappush(heap, (-self.rounded(child.bound), -child.depth, serial, child))
+                serial += 1
+        if self.unresolved:
+            return "limit", self._bound(heap)
+        return "optimal", self.incumbent.reward
+
+    def _bound(self, heap: list[tuple[float, int, int, Node]]) -> float:
+        open_bounds = [entry[-1].bound for entry in heap] + self.unresolved
+        best = max(open_bounds, default=-math.inf)
+        return max(self.incumbent.reward, self.rounded(best))
+
+    def process(self, node: Node) -> list[Node] | None:
+        """Solve a node: [] when it is closed, its children when it is split, None when a
+        limit stopped its column generation."""
+        is_root = node.depth == 0
+        result = self.column_generation(node)
+        self.clock.phase("root_column_generation" if is_root else "tree")
+        if result is not None and is_root and result.converged:
+            result = self.strengthen_root(node, result)
+            self.clock.phase("root_column_generation")
+        if result is None:
+            return None
+        node.bound = min(node.bound, result.bound)
+        if is_root:
+            self.stats["root_bound"] = round(result.bound, 6)
+        plan = self.integral_plan(result.lp) if result.converged else None
+        if plan is not None:
+            self.incumbent.offer(plan)
+        if is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0:
+            self.column_mip()
+            self.clock.phase("column_mip")
+        if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
+            return []
+        gap = result.lp.value - self.incumbent.reward
+        if is_root or (gap <= ENUMERATION_GAP * max(node.bound, 1.0)
+                       and gap <= 0.5 * self.failed_enumeration_gap):
+            cap = (min(self.settings.max_labels, ROOT_ENUMERATION_LABELS) if is_root
+                   else NODE_ENUMERATION_LABELS)
+            closed = self.enumerate_node(node, result, cap)
+            self.clock.phase("enumeration")
+            if closed:
+                self.root_enumerated = is_root
+                return []
+            self.failed_enumeration_gap = min(self.failed_enumeration_gap, gap)
+            if self.rounded(node.bound) < self.cutoff():
+                return []
+        children = branch(node, self.master.columns, result.lp.z, self.problem.instance.n,
+                          len(self.problem.copies), node.bound)
+        self.clock.phase("tree")
+        if children is None:
+            self.unresolved.append(node.bound)
+            return []
+        return children

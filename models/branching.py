@@ -1,0 +1,179 @@
+"""Branch-and-price nodes: the branching decisions, what they allow, and how to split.
+
+A :class:`Node` keeps its decisions as arrays (copied into its children): bounds on the number
+of routes of each speed class, targets that must be served, targets a class may not visit,
+banned arcs and forced arcs. Every decision keeps the pricing a labelling over the same graph
+(a forbidden target or arc is simply absent), and the master only changes row bounds and
+switches off the columns a node forbids. The split rules, tried in this order on the node's
+LP optimum (:func:`branch`):
+
+1. the number of routes of a class (``<= floor`` / ``>= ceil``);
+2. whether a target is served (``not served`` / ``served``), the most fractional first;
+3. whether a target is served by a class (``not by c`` / ``only by c``);
+4. an arc's flow over all classes, depot arcs included (``banned`` / ``forced``).
+
+Once every class's route count, every target's service and class are integral and every arc
+flow is, the routes are the paths of the arc flows: the LP optimum is a plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .master import Column
+from .pricing import Restriction
+
+#: A quantity is fractional when it is this far from an integer.
+FRACTIONAL = 1e-6
+
+
+@dataclass
+class Node:
+    """Decisions of one node. Vertex ids: 0 depot, 1..n targets.
+
+    ``class_lower``/``class_upper`` route counts by class; ``served`` bool by target id - 1;
+    ``forbidden`` (classes x n+1) bool by class and vertex id; ``banned`` (n+1 x n+1) bool
+    arcs; ``successor``/``predecessor`` by vertex id, -1 when no arc is forced. ``bound`` is
+    the parent's LP bound (valid for the node), ``depth`` its depth.
+    """
+
+    class_lower: np.ndarray
+    class_upper: np.ndarray
+    served: np.ndarray
+    forbidden: np.ndarray
+    banned: np.ndarray
+    successor: np.ndarray
+    predecessor: np.ndarray
+    bound: float
+    depth: int = 0
+    label: str = field(default="root")
+
+    @classmethod
+    def root(cls, n: int, copies: list[int], bound: float) -> Node:
+        classes = len(copies)
+        return cls(np.zeros(classes), np.asarray(copies, dtype=np.float64),
+                   np.zeros(n, dtype=np.bool_), np.zeros((classes, n + 1), dtype=np.bool_),
+                   np.zeros((n + 1, n + 1), dtype=np.bool_), np.full(n + 1, -1),
+                   np.full(n + 1, -1), bound)
+
+    def child(self, label: str, bound: float) -> Node:
+        return Node(self.class_lower.copy(), self.class_upper.copy(), self.served.copy(),
+                    self.forbidden.copy(), self.banned.copy(), self.successor.copy(),
+                    self.predecessor.copy(), bound, self.depth + 1, label)
+
+    @property
+    def restricts_arcs(self) -> bool:
+        return bool(self.banned.any())
+
+    def restriction(self, cls: int, reachable: np.ndarray, travel: np.ndarray) -> Restriction:
+        """The pricing restriction of class ``cls`` (``reachable`` by vertex id, ``travel``
+        its leg times, V x V)."""
+        allowed = reachable & ~self.forbidden[cls]
+        can_end = self.successor < 0
+        if not self.restricts_arcs:
+            return Restriction(allowed, None, can_end)
+        restricted = travel.copy()
+        m = self.banned.shape[0]
+        restricted[:m, :m][self.banned] = np.inf
+        return Restriction(allowed, restricted, can_end)
+
+    def allows(self, columns: list[Column]) -> np.ndarray:
+        """Bool by column: the route obeys every decision of the node."""
+        ok = np.ones(len(columns), dtype=np.bool_)
+        restricts_arcs = self.restricts_arcs
+        forbids = self.forbidden.any()
+        for p, (cls, route) in enumerate(columns):
+            if forbids and self.forbidden[cls, list(route)].any():
+                ok[p] = False
+                continue
+            if not restricts_arcs:
+                continue
+            previous = 0
+            for pos, target in enumerate(route):
+                nxt = route[pos + 1] if pos + 1 < len(route) else -1
+                if (self.banned[previous, target]
+                        or (self.successor[target] >= 0 and self.successor[target] != nxt)):
+                    ok[p] = False
+                    break
+                previous = target
+        return ok
+
+
+def _ban_target(node: Node, target: int) -> None:
+    node.forbidden[:, target] = True
+
+
+def _force_arc(node: Node, i: int, j: int) -> None:
+    """Arc (i, j) forced: j's only predecessor is i and, unless i is the depot, i's only
+    successor is j (i may not end a route)."""
+    node.predecessor[j] = i
+    others = np.ones(node.banned.shape[0], dtype=np.bool_)
+    others[i] = False
+    node.banned[others, j] = True
+    if i > 0:
+        node.successor[i] = j
+        others = np.ones(node.banned.shape[0], dtype=np.bool_)
+        others[j] = False
+        others[0] = False
+        node.banned[i, others] = True
+
+
+def _most_fractional(values: np.ndarray) -> int | None:
+    distance = np.abs(values - np.round(values))
+    index = int(np.argmax(distance)) if values.size else -1
+    return index if index >= 0 and distance[index] > FRACTIONAL else None
+
+
+def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: int,
+           bound: float) -> list[Node] | None:
+    """The two children of ``node`` by the first rule that finds a fractional quantity in
+    the LP optimum ``z`` (by column), each with ``bound``; None when nothing is fractional."""
+    used = np.flatnonzero(z > FRACTIONAL)
+    count = np.zeros(classes)
+    by_class = np.zeros((classes, n + 1))
+    arcs: dict[tuple[int, int], float] = {}
+    for p in used:
+        cls, route = columns[p]
+        count[cls] += z[p]
+        previous = 0
+        for target in route:
+            by_class[cls, target] += z[p]
+            arcs[previous, target] = arcs.get((previous, target), 0.0) + z[p]
+            previous = target
+    c = _most_fractional(count)
+    if c is not None:
+        low, high = node.child(f"class {c} <= {int(np.floor(count[c]))}", bound), \
+            node.child(f"class {c} >= {int(np.ceil(count[c]))}", bound)
+        low.class_upper[c] = np.floor(count[c])
+        high.class_lower[c] = np.ceil(count[c])
+        return [low, high]
+    served = by_class.sum(axis=0)
+    target = _most_fractional(served)
+    if target is not None:
+        no, yes = node.child(f"not {target}", bound), node.child(f"serve {target}", bound)
+        _ban_target(no, target)
+        yes.served[target - 1] = True
+        return [no, yes]
+    index = _most_fractional(by_class.ravel())
+    if index is not None:
+        c, target = divmod(index, n + 1)
+        no, only = node.child(f"{target} not by {c}", bound), \
+            node.child(f"{target} only by {c}", bound)
+        no.forbidden[c, target] = True
+        only.forbidden[:, target] = True
+        only.forbidden[c, target] = False
+        return [no, only]
+    if arcs:
+        keys = list(arcs)
+        flows = np.array([arcs[key] for key in keys])
+        index = _most_fractional(flows)
+        if index is not None:
+            i, j = keys[index]
+            banned, forced = node.child(f"ban {i}-{j}", bound), \
+                node.child(f"force {i}-{j}", bound)
+            banned.banned[i, j] = True
+            _force_arc(forced, i, j)
+            return [banned, forced]
+    return None

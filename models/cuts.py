@@ -1,0 +1,52 @@
+"""Separation of subset-row cuts on three targets (Jepsen et al. 2008).
+
+For targets ``S = {i, j, k}`` no plan has two routes that each visit two of them, so
+``sum_p floor(|p & S| / 2) z_p <= 1``. Over the fractional routes of an LP optimum the left
+side is ``w_ij + w_ik + w_jk - 2 w_ijk`` with ``w`` the weight of the routes visiting a pair
+or all three (a route visiting all three is in three pairs, its coefficient is 1).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .master import Column, cut_coefficient
+
+#: A cut is added when its left side exceeds 1 by more than this.
+MIN_VIOLATION = 0.05
+
+
+def violated_triples(columns: list[Column], z: np.ndarray, n: int, *, limit: int,
+                     known: set[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
+    """At most ``limit`` triples (target ids, sorted) whose cut the LP optimum ``z`` (by
+    column) violates by more than :data:`MIN_VIOLATION`, most violated first; ``known``
+    cuts are skipped."""
+    fractional = [p for p in np.flatnonzero((z > 1e-6) & (z < 1 - 1e-6))]
+    if not fractional:
+        return []
+    targets = sorted({t for p in fractional for t in columns[p][1]})
+    position = {t: a for a, t in enumerate(targets)}
+    incidence = np.zeros((len(fractional), len(targets)))
+    for row, p in enumerate(fractional):
+        for t in set(columns[p][1]):
+            incidence[row, position[t]] = 1.0
+    weights = z[fractional]
+    pairs = incidence.T @ (incidence * weights[:, None])
+    found: list[tuple[float, tuple[int, int, int]]] = []
+    for a, b in itertools.combinations(range(len(targets)), 2):
+        if pairs[a, b] <= MIN_VIOLATION:
+            continue
+        for c in range(b + 1, len(targets)):
+            if pairs[a, b] + pairs[a, c] + pairs[b, c] <= 1 + MIN_VIOLATION:
+                continue
+            triple = (targets[a], targets[b], targets[c])
+            if triple in known:
+                continue
+            lhs = sum(weights[row] * cut_coefficient(columns[p][1], triple)
+                      for row, p in enumerate(fractional))
+            if lhs > 1 + MIN_VIOLATION:
+                found.append((lhs, triple))
+    found.sort(key=lambda item: -item[0])
+    return [triple for _, triple in found[:limit]]

@@ -1,0 +1,362 @@
+"""Compiled ng-route labelling for one speed class: the pricing and enumeration engine.
+
+:func:`label_routes` grows routes from the depot over the targets, in order of increasing
+time. A label is a route prefix ``(last vertex, time, profit, ng-memory, cut state)``; every
+label is itself a route (routes are open), and with an end point only labels that can still
+reach it in time are kept.
+
+* **ng-routes.** Each target ``j`` has a neighbourhood ``ng[j]`` (a bitset that contains ``j``).
+  A label may not extend to a target in its memory; extending to ``j`` turns the memory ``M``
+  into ``(M & ng[j]) | {j}``. A route may so revisit a target outside the memory (a cycle);
+  such routes relax the master, they never enter an integer plan (a target row is ``<= 1``).
+  With every neighbourhood full the routes are elementary.
+* **Dominance** (mode :data:`PRICE`): label ``a`` at the same vertex dominates ``b`` when
+  ``t_a <= t_b``, ``M_a`` is a subset of ``M_b`` and ``p_a`` minus the duals of the cuts
+  whose state ``a`` has and ``b`` has not is at least ``p_b``; every extension of ``b`` is then
+  matched by one of ``a``. Mode :data:`HEURISTIC` ignores memory and cut state (fast, not
+  exact); mode :data:`ENUMERATE` keeps, of two labels with the same vertex, memory and cut
+  state, only the faster one (so it outputs every route above the threshold, one order per
+  visited set and last vertex).
+* **Completion bound.** A label is dropped when its profit plus a fractional-knapsack bound
+  on what any extension can still add cannot beat the threshold: the bound packs the targets
+  outside the memory that are still reachable, each weighing its service time plus its
+  cheapest incoming leg, into the time left. It is computed when a label is taken up; a new
+  label only gets the cheaper bound "time left x the best profit per weight".
+* **Subset-row cuts** (rank-1, three targets, multiplier 1/2). A route pays a cut's dual
+  ``sigma_s`` for every second visit to a member; the label carries one state bit per cut.
+
+Vertex ids are those of :class:`etop.Instance` (0 depot, 1..n targets, n+1 end point). A
+bitset over targets is ``words = n // 64 + 1`` uint64 words, bit ``i - 1`` for target ``i``.
+The clock is looked at every :data:`CLOCK_EVERY` labels, so a deadline holds inside a call.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+
+import numba
+import numpy as np
+
+#: Modes of :func:`label_routes`.
+PRICE = 0  # exact pricing: the best route is found whenever the status is COMPLETE
+HEURISTIC = 1  # dominance on time and profit only: good routes fast, no guarantee
+ENUMERATE = 2  # every route whose profit reaches the threshold
+
+#: Status codes of :func:`label_routes`.
+COMPLETE = 0  # every label was explored
+LABEL_LIMIT = 1  # stopped at max_labels: the routes found are a subset
+DEADLINE = 2  # stopped at the deadline: the routes found are a subset
+
+#: Labels extended between two looks at the clock (a look costs about a microsecond).
+CLOCK_EVERY = 512
+#: Initial capacity of the label arrays (they double when full).
+INITIAL_LABELS = 4096
+
+
+def bitset_words(n: int) -> int:
+    """uint64 words of a bitset over ``n`` targets."""
+    return n // 64 + 1
+
+
+@numba.njit(cache=True)
+def now() -> float:
+    """``time.perf_counter()`` from compiled code, so long kernels can honour a deadline."""
+    with numba.objmode(value="float64"):
+        value = time.perf_counter()
+    return value
+
+
+@numba.njit(cache=True, inline="always")
+def _has(bits, j):
+    b = j - 1
+    return (bits[b >> 6] >> np.uint64(b & 63)) & np.uint64(1) != 0
+
+
+@numba.njit(cache=True)
+def _grow(array, size):
+    shape = (max(2 * array.shape[0], size),) + array.shape[1:]
+    bigger = np.empty(shape, dtype=array.dtype)
+    bigger[: array.shape[0]] = array
+    return bigger
+
+
+@numba.njit(cache=True)
+def _completion(v, t, memory, T, service, end_leg, limit, min_end, order, weight, profit):
+    """Fractional-knapsack bound on the profit any extension of the label can still add."""
+    budget = limit - t - min_end
+    total = 0.0
+    if budget <= 0.0:
+        return total
+    for idx in range(order.size):
+        j = order[idx]
+        if _has(memory, j) or t + T[v, j] + service[j] + end_leg[j] > limit:
+            continue
+        wj = weight[j]
+        if wj <= budget:
+            total += profit[j]
+            budget -= wj
+        else:
+            total += profit[j] * budget / wj
+            break
+    return total
+
+
+@numba.njit(cache=True)
+def _knapsack_order(T, service, profit, allowed, end_leg):
+    """Targets of positive profit by decreasing profit per weight, their weights, and the
+    cheapest last leg (see the module docstring)."""
+    n_vertices = allowed.size
+    big = 1e300
+    weight = np.full(n_vertices, big)
+    min_end = big
+    for j in range(1, n_vertices):
+        if not allowed[j]:
+            continue
+        min_end = min(min_end, end_leg[j])
+        for i in range(n_vertices):
+            if i != j and (i == 0 or allowed[i]):
+                weight[j] = min(weight[j], T[i, j])
+        weight[j] += service[j]
+    if min_end == big:
+        min_end = 0.0
+    candidates = np.array([j for j in range(1, n_vertices) if allowed[j] and profit[j] > 0.0],
+                          dtype=np.int64)
+    ratio = np.empty(candidates.size)
+    for idx in range(candidates.size):
+        j = candidates[idx]
+        ratio[idx] = profit[j] / weight[j] if weight[j] > 0.0 else big
+    return candidates[np.argsort(-ratio, kind="mergesort")], weight, min_end
+
+
+@numba.njit(cache=True)
+def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr, cut_idx,
+                 cut_dual, n_cuts, threshold, mode, max_labels, deadline):
+    """Grow the routes of one class whose profit can exceed ``threshold``.
+
+    ``T`` (V x V) leg times (``inf`` for a forbidden arc), ``service`` and ``profit`` by vertex
+    id, ``allowed`` bool by vertex id (targets the routes may visit), ``can_end`` bool by
+    vertex id (where a route may stop), ``end_leg`` the last leg to the end point (zeros
+    without one), ``limit`` = :attr:`etop.Instance.build_limit`, ``ng`` (V x words) the
+    neighbourhood bitsets. Cuts: the cuts containing target ``j`` are
+    ``cut_idx[cut_ptr[j]:cut_ptr[j + 1]]``, their duals ``cut_dual``, ``n_cuts`` in all.
+
+    In :data:`PRICE` and :data:`HEURISTIC` mode the threshold rises to the midpoint between
+    ``threshold`` and the best profit found (the maximum is still found exactly) and routes
+    with a profit above it are output; in :data:`ENUMERATE` mode every route with profit at
+    least ``threshold``. Returns ``(status, best, out, last, parent, profit)``: ``out`` the
+    output labels, ``best`` the largest route profit seen (``-inf`` if none), ``parent`` the
+    prefix of a label (-1 for the root, label 0, the empty route).
+    """
+    V = T.shape[0]
+    n_vertices = allowed.size
+    words = ng.shape[1]
+    cut_words = n_cuts // 64 + 1
+    adaptive = mode != ENUMERATE
+    order, weight, min_end = _knapsack_order(T, service, profit, allowed, end_leg)
+    best_ratio = 0.0
+    if order.size:
+        first = order[0]
+        best_ratio = profit[first] / weight[first] if weight[first] > 0.0 else 1e300
+
+    capacity = INITIAL_LABELS
+    lab_v = np.zeros(capacity, dtype=np.int32)
+    lab_par = np.full(capacity, -1, dtype=np.int32)
+    lab_t = np.zeros(capacity)
+    lab_p = np.zeros(capacity)
+    lab_mem = np.zeros((capacity, words), dtype=np.uint64)
+    lab_cut = np.zeros((capacity, cut_words), dtype=np.uint64)
+    lab_alive = np.ones(capacity, dtype=np.bool_)
+    lab_next = np.full(capacity, -1, dtype=np.int32)  # next label at the same vertex
+    head = np.full(V, -1, dtype=np.int32)
+    count = 1
+    out = np.empty(1024, dtype=np.int64)
+    n_out = 0
+    best = -np.inf
+    base = threshold
+    status = COMPLETE
+    popped = 0
+    memory = np.empty(words, dtype=np.uint64)
+    state = np.empty(cut_words, dtype=np.uint64)
+    # Enumeration keeps one label per (vertex, memory, cut state): a hash finds its twin.
+    twins = {np.int64(0): np.int64(0)}
+    del twins[np.int64(0)]
+    heap = [(0.0, np.int64(0))]
+    while heap:
+        t, a = heapq.heappop(heap)
+        if not lab_alive[a]:
+            continue
+        popped += 1
+        if popped % CLOCK_EVERY == 0 and now() >= deadline:
+            status = DEADLINE
+            break
+        v = lab_v[a]
+        p = lab_p[a]
+        # The full knapsack bound once per label; its extensions get the cheap ratio bound.
+        reach = p + _completion(v, t, lab_mem[a], T, service, end_leg, limit, min_end, order,
+                                weight, profit)
+        if (reach <= threshold) if adaptive else (reach < threshold):
+            continue
+        for j in range(1, n_vertices):
+            if not allowed[j] or _has(lab_mem[a], j):
+                continue
+            t2 = t + T[v, j] + service[j]
+            if t2 + end_leg[j] > limit:
+                continue
+            p2 = p + profit[j]
+            for w in range(cut_words):
+                state[w] = lab_cut[a, w]
+            for q in range(cut_ptr[j], cut_ptr[j + 1]):
+                s = cut_idx[q]
+                bit = np.uint64(1) << np.uint64(s & 63)
+                if state[s >> 6] & bit:
+                    p2 -= cut_dual[s]
+                state[s >> 6] ^= bit
+            for w in range(words):
+                memory[w] = lab_mem[a, w] & ng[j, w]
+            b = j - 1
+            memory[b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+            reach = p2 + max(0.0, limit - t2 - min_end) * best_ratio
+            if (reach <= threshold) if adaptive else (reach < threshold):
+                continue
+            # dominance against the labels at j (dead ones are unlinked on the way)
+            dominated = False
+            key = np.int64(0)
+            if mode == ENUMERATE:
+                h = np.uint64(j) * np.uint64(0x9E3779B97F4A7C15)
+                for w in range(words):
+                    h = (h ^ memory[w]) * np.uint64(0x100000001B3)
+                for w in range(cut_words):
+                    h = (h ^ state[w]) * np.uint64(0xC2B2AE3D27D4EB4F)
+                key = np.int64(h >> np.uint64(1))
+                if key in twins:
+                    c = twins[key]
+                    same = lab_v[c] == j
+                    for w in range(words):
+                        same = same and lab_mem[c, w] == memory[w]
+                    for w in range(cut_words):
+                        same = same and lab_cut[c, w] == state[w]
+                    if same:
+                        if lab_t[c] <= t2:
+                            continue
+                        lab_alive[c] = False  # the new label replaces its slower twin
+            else:
+                prev = -1
+                c = head[j]
+                while c >= 0:
+                    if not lab_alive[c]:
+                        nxt = lab_next[c]
+                        if prev < 0:
+                            head[j] = nxt
+                        else:
+                            lab_next[prev] = nxt
+                        c = nxt
+                        continue
+                    tc, pc = lab_t[c], lab_p[c]
+                    if mode == HEURISTIC:
+                        if tc <= t2 and pc >= p2:
+                            dominated = True
+                            break
+                        if t2 <= tc and p2 >= pc:
+                            lab_alive[c] = False
+                    else:
+                        # c dominates the new label?
+                        if tc <= t2 and pc >= p2:
+                            subset = True
+                            for w in range(words):
+                                if lab_mem[c, w] & ~memory[w]:
+                                    subset = False
+                                    break
+                            if subset:
+                                loss = 0.0
+                                for w in range(cut_words):
+                                    extra = lab_cut[c, w] & ~state[w]
+                                    while extra:
+                                        low = extra & (~extra + np.uint64(1))
+                                        bit = 0
+                                        while (np.uint64(1) << np.uint64(bit)) != low:
+                                            bit += 1
+                                        loss += cut_dual[w * 64 + bit]
+                                        extra ^= low
+                                if pc - loss >= p2:
+                                    dominated = True
+                                    break
+                        # the new label dominates c?
+                        if t2 <= tc and p2 >= pc:
+                            subset = True
+                            for w in range(words):
+                                if memory[w] & ~lab_mem[c, w]:
+                                    subset = False
+                                    break
+                            if subset:
+                                loss = 0.0
+                                for w in range(cut_words):
+                                    extra = state[w] & ~lab_cut[c, w]
+                                    while extra:
+                                        low = extra & (~extra + np.uint64(1))
+                                        bit = 0
+                                        while (np.uint64(1) << np.uint64(bit)) != low:
+                                            bit += 1
+                                        loss += cut_dual[w * 64 + bit]
+                                        extra ^= low
+                                if p2 - loss >= pc:
+                                    lab_alive[c] = False
+                    prev = c
+                    c = lab_next[c]
+            if dominated:
+                continue
+            if count >= max_labels:
+                status = LABEL_LIMIT
+                break
+            if count >= lab_v.shape[0]:
+                lab_v, lab_par = _grow(lab_v, count + 1), _grow(lab_par, count + 1)
+                lab_t, lab_p = _grow(lab_t, count + 1), _grow(lab_p, count + 1)
+                lab_mem, lab_cut = _grow(lab_mem, count + 1), _grow(lab_cut, count + 1)
+                lab_alive, lab_next = _grow(lab_alive, count + 1), _grow(lab_next, count + 1)
+            lab_v[count], lab_par[count], lab_t[count], lab_p[count] = j, a, t2, p2
+            lab_mem[count] = memory
+            lab_cut[count] = state
+            lab_alive[count] = True
+            lab_next[count] = head[j]
+            head[j] = count
+            if mode == ENUMERATE:
+                twins[key] = count
+            heapq.heappush(heap, (t2, np.int64(count)))
+            if can_end[j]:
+                if (p2 > threshold) if adaptive else (p2 >= threshold):
+                    if n_out >= out.size:
+                        out = _grow(out, n_out + 1)
+                    out[n_out] = count
+                    n_out += 1
+                if p2 > best:
+                    best = p2
+                    if adaptive and best > base:
+                        threshold = base + 0.5 * (best - base)
+            count += 1
+        if status != COMPLETE:
+            break
+    return (status, best, out[:n_out].copy(), lab_v[:count].copy(), lab_par[:count].copy(),
+            lab_p[:count].copy())
+
+
+@numba.njit(cache=True)
+def trace_routes(labels, last, parent):
+    """The routes of ``labels`` (target ids in visiting order) as ``(offsets, flat)``: route
+    r is ``flat[offsets[r]:offsets[r + 1]]``."""
+    offsets = np.zeros(labels.size + 1, dtype=np.int64)
+    for r in range(labels.size):
+        depth = 0
+        b = labels[r]
+        while b > 0:
+            depth += 1
+            b = parent[b]
+        offsets[r + 1] = offsets[r] + depth
+    flat = np.empty(offsets[-1], dtype=np.int64)
+    for r in range(labels.size):
+        b = labels[r]
+        pos = offsets[r + 1] - 1
+        while b > 0:
+            flat[pos] = last[b]
+            pos -= 1
+            b = parent[b]
+    return offsets, flat
