@@ -53,6 +53,10 @@ CUTS_PER_ROUND = 30
 MAX_CUTS = 150
 #: Separation stops when a round raises the root bound by less than this share of the gap.
 CUT_MIN_PROGRESS = 0.02
+#: Column generation after cut rounds may take this many times the time spent so far (at
+#: least CUT_MIN_SECONDS) before the last round's cuts are removed again.
+CUT_TIME_FACTOR = 1.0
+CUT_MIN_SECONDS = 1.0
 #: Rounds of ng-neighbourhood growth at the root.
 NG_ROUNDS = 10
 #: A node is enumerated when its gap ``z_LP - incumbent`` is at most this share of z_LP and
@@ -227,8 +231,10 @@ class BranchAndPrice:
                           lp.sigma[active])
 
     # ---- column generation ---------------------------------------------------------------
-    def column_generation(self, node: Node) -> NodeResult | None:
-        """Solve the node's LP; None when the clock or a label limit stopped the pricing."""
+    def column_generation(self, node: Node, deadline: float = math.inf) -> NodeResult | None:
+        """Solve the node's LP; None when the clock, ``deadline`` (a ``perf_counter`` value)
+        or a label limit stopped the pricing."""
+        deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
         master.set_columns(node.allows(master.columns))
@@ -238,7 +244,7 @@ class BranchAndPrice:
         since_exact = 0  # heuristic rounds since the last exact one
         while True:
             heuristic = since_exact < EXACT_PRICING_EVERY
-            if self.clock.expired():
+            if time.perf_counter() >= deadline:
                 return None
             self.stats["cg_iterations"] += 1
             lp = master.solve()
@@ -252,7 +258,7 @@ class BranchAndPrice:
                     values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c], cuts=cuts,
                     heuristic=heuristic,
                     max_labels=HEURISTIC_LABELS if heuristic else self.settings.max_labels,
-                    max_columns=self.settings.columns_per_class, deadline=self.clock.deadline)
+                    max_columns=self.settings.columns_per_class, deadline=deadline)
                 exact &= found_exact
                 best_gain[c] = gain
                 # (every priced route obeys the node: the restriction is the node's graph)
@@ -306,21 +312,26 @@ class BranchAndPrice:
         self.stats["lp_bound"] = round(result.bound, 6)
         if not self.settings.cuts:
             return result
+        self.clock.phase("root_column_generation")
+        # Column generation with cuts may take this long: their duals weaken the dominance.
+        budget = max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
         for _ in range(CUT_ROUNDS):
             if not result.converged or self.rounded(result.bound) < self.cutoff():
                 break
-            before = result.bound
+            before = result
             added = self.add_cuts(result.lp)
             if not added:
                 break
-            self.clock.phase("root_column_generation")
-            result = self.column_generation(root)
+            started = time.perf_counter()
+            result = self.column_generation(root, deadline=started + budget)
+            budget -= time.perf_counter() - started
             self.clock.phase("cuts")
-            if result is None:
+            if result is None and self.clock.expired():
                 return None
-            gap = max(before - self.incumbent.reward, 1e-9)
-            if before - result.bound < CUT_MIN_PROGRESS * gap:
-                # The round did not pay: its cuts would only slow every later pricing.
+            gap = max(before.bound - self.incumbent.reward, 1e-9)
+            if result is None or before.bound - result.bound < CUT_MIN_PROGRESS * gap:
+                # The round was too slow or did not pay: its cuts would only slow every
+                # later pricing. Without them the previous LP optimum holds again.
                 self.master.remove_cuts(added)
                 self.stats["cuts"] = len(self.master.triples)
                 result = self.column_generation(root)
