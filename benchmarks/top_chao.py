@@ -51,7 +51,7 @@ import etop  # noqa: E402 - the thread limits must be set before numba loads
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("instance", "set", "n", "m", "tmax", "best_known", "reward", "bound", "status",
-          "seconds", "nodes", "proof", "feasible", "reachable_reward")
+          "seconds", "time_limit", "nodes", "proof", "feasible", "reachable_reward")
 ERROR_FIELDS = ("instance", "message")
 #: Marks the child's result line on its standard output (the solver may print too).
 MARKER = "TOP_CHAO_RESULT "
@@ -228,7 +228,9 @@ def rewrite_sorted(path: Path, rows: list[dict]) -> None:
 
 # ---- checks and summary --------------------------------------------------------------------
 def checks(row: dict, time_limit: float) -> list[tuple[str, str]]:
-    """(kind, text) for every check ``row`` fails; kind is BUG, NOTE or OVERRUN."""
+    """(kind, text) for every check ``row`` fails; kind is BUG, NOTE or OVERRUN. The row's
+    own ``time_limit`` wins over the argument."""
+    time_limit = row.get("time_limit") or time_limit
     found = []
     name, known = row["instance"], row["best_known"]
     reward, bound, seconds = row["reward"], row["bound"], row["seconds"]
@@ -268,7 +270,9 @@ def summary_rows(rows: list[dict], time_limit: float) -> list[list[str]]:
                 if row["bound"] is not None and row["reward"] is not None and row["bound"] > 0]
         seconds = [row["seconds"] for row in group if row["seconds"] is not None]
         found = [kind for row in group for kind, _ in checks(row, time_limit)]
-        table.append([label, str(len(group)), str(len(proven)), str(len(open_rows)),
+        limits = sorted({row.get("time_limit") or time_limit for row in group})
+        table.append([label, "/".join(f"{limit:g}" for limit in limits),
+                      str(len(group)), str(len(proven)), str(len(open_rows)),
                       str(len(nontrivial)), str(len(errors)),
                       f"{max(seconds):.2f}" if seconds else "-",
                       f"{sum(gaps) / len(gaps):.2%}" if gaps else "-",
@@ -277,8 +281,8 @@ def summary_rows(rows: list[dict], time_limit: float) -> list[list[str]]:
     return table
 
 
-HEADER = ("set", "instances", "proven optimal", "open", "open, bound < reachable", "errors",
-          "max s", "mean open gap", "above best-known", "bugs", "overruns")
+HEADER = ("set", "limit s", "instances", "proven optimal", "open", "open, bound < reachable",
+          "errors", "max s", "mean open gap", "above best-known", "bugs", "overruns")
 
 
 def markdown(table: list[list[str]]) -> list[str]:
@@ -308,8 +312,9 @@ def source_commit() -> str:
 
 def report(rows: list[dict], messages: dict[str, str], args: argparse.Namespace) -> str:
     lines = [f"# Exact solver on the Chao TOP instances ({args.out.name})", "",
-             f"Time limit {args.time_limit:g} s per instance; proven optimal = status optimal "
-             "within it; open gap = (bound - reward) / bound over the open instances.", ""]
+             "Time limit per instance in the column limit s (the last run's: "
+             f"{args.time_limit:g} s); proven optimal = status optimal within it; "
+             "open gap = (bound - reward) / bound over the open instances.", ""]
     lines += markdown(summary_rows(rows, args.time_limit))
     found = [(kind, text) for row in rows for kind, text in checks(row, args.time_limit)]
     if found:
@@ -393,6 +398,7 @@ def main(argv: list[str] | None = None) -> int:
                     row.update(reward=None, bound=None, status="error", seconds=None,
                                nodes=None, proof=None, feasible=None)
                     message, rss = f"{type(exc).__name__}: {exc}", None
+                row["time_limit"] = args.time_limit
                 append(args.out, FIELDS, cells(row))
                 if message:
                     append(errors_path, ERROR_FIELDS, {"instance": name, "message": message})
