@@ -25,7 +25,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,8 +51,9 @@ HEURISTIC_LABELS = 200_000
 CUT_ROUNDS = 8
 CUTS_PER_ROUND = 30
 MAX_CUTS = 150
-#: Separation stops when a round raises the root bound by less than this share of the gap.
-CUT_MIN_PROGRESS = 0.02
+#: Separation stops when a round lowers the root bound by no more than this share of the gap
+#: (the cuts stay: even without moving the root bound they often shorten the tree).
+CUT_MIN_PROGRESS = 0.0
 #: Column generation after cut rounds may take this many times the time spent so far (at
 #: least CUT_MIN_SECONDS) before the last round's cuts are removed again.
 CUT_TIME_FACTOR = 1.0
@@ -189,7 +190,11 @@ class BranchAndPrice:
     """One solve: the master, the tree, the incumbent, the figures for ``stats``."""
 
     def __init__(self, problem: Problem, incumbent: Incumbent, clock: Clock,
-                 settings: Settings) -> None:
+                 settings: Settings,
+                 polish: Callable[[Plan], Plan | None] | None = None) -> None:
+        """``polish`` improves a plan (a heuristic warm-started from it); it is asked once,
+        for the incumbent, when the root is not closed by its own bound."""
+        self.polish = polish
         self.problem = problem
         self.incumbent = incumbent
         self.clock = clock
@@ -328,13 +333,15 @@ class BranchAndPrice:
             self.clock.phase("cuts")
             if result is None and self.clock.expired():
                 return None
-            gap = max(before.bound - self.incumbent.reward, 1e-9)
-            if result is None or before.bound - result.bound < CUT_MIN_PROGRESS * gap:
-                # The round was too slow or did not pay: its cuts would only slow every
-                # later pricing. Without them the previous LP optimum holds again.
+            if result is None:
+                # The round was too slow: its cuts would slow every later pricing as much.
+                # Without them the previous LP optimum holds again.
                 self.master.remove_cuts(added)
                 self.stats["cuts"] = len(self.master.triples)
                 result = self.column_generation(root)
+                break
+            gap = max(before.bound - self.incumbent.reward, 1e-9)
+            if before.bound - result.bound <= CUT_MIN_PROGRESS * gap:
                 break
         return result
 
@@ -374,6 +381,7 @@ class BranchAndPrice:
         values = self._values(lp)
         cuts = self._cut_view(lp)
         pool: list[Column] = []
+        complete = True
         for c, pricer in enumerate(self.problem.pricers):
             restriction = node.restriction(c, pricer.reachable, pricer.travel)
             complete, routes = pricer.enumerate(values, lp.mu[c], threshold,
@@ -382,15 +390,33 @@ class BranchAndPrice:
                                                 deadline=self.clock.deadline)
             pool.extend((c, route) for route in routes)
             self.stats["enumerated_routes"] = max(self.stats["enumerated_routes"], len(pool))
-            if (not complete or len(pool) > self.settings.max_enumerated_routes
-                    or self.clock.expired()):
+            if not complete or self.clock.expired():
                 return None
+        if len(pool) > self.settings.max_enumerated_routes:
+            self.pack_best_routes(pool, values, lp)
+            return None
         proven, _, chosen = solve_packing(
             self.problem.rewards, self.problem.copies, pool,
             time_limit=None if self.clock.limit is None else max(0.01, self.clock.remaining()))
         if self.incumbent.offer(self.problem.plan_of(chosen)):
             self.add_plan_columns(self.incumbent.plan)
         return proven or None
+
+    def pack_best_routes(self, pool: list[Column], values: np.ndarray,
+                         lp: LPSolution) -> None:
+        """A primal heuristic for a pool too large to prove anything: the set-packing MIP over
+        its ``max_enumerated_routes`` routes of largest reduced profit."""
+        if self.clock.expired() or not self.settings.max_enumerated_routes:
+            return
+        gains = np.array([values[list(route)].sum() - lp.mu[c] for c, route in pool])
+        keep = np.argsort(-gains, kind="mergesort")[: self.settings.max_enumerated_routes]
+        _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies,
+                                     [pool[p] for p in keep],
+                                     time_limit=None if self.clock.limit is None
+                                     else min(COLUMN_MIP_SECONDS, self.clock.packing_seconds()),
+                                     max_nodes=COLUMN_MIP_NODES)
+        if self.incumbent.offer(self.problem.plan_of(chosen)):
+            self.add_plan_columns(self.incumbent.plan)
 
     # ---- the tree -------------------------------------------------------------------------
     def run(self, upper_bound: float) -> tuple[str, float]:
@@ -449,6 +475,11 @@ class BranchAndPrice:
         if is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0:
             self.column_mip()
             self.clock.phase("column_mip")
+        if (is_root and self.polish is not None and result.converged and plan is None
+                and self.rounded(node.bound) >= self.cutoff() and not self.clock.expired()):
+            if self.incumbent.offer(self.polish(self.incumbent.plan)):
+                self.add_plan_columns(self.incumbent.plan)
+            self.clock.phase("incumbent")
         if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
             return []
         gap = result.lp.value - self.incumbent.reward

@@ -31,7 +31,7 @@ from etop.errors import EtopError
 from etop.evaluate import evaluate
 from etop.generator import generate
 from etop.instance import Instance
-from etop.plan import as_plan
+from etop.plan import Plan, as_plan
 from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
@@ -45,14 +45,18 @@ INCUMBENT_SECONDS = 10.0
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
-                    time_limit: float | None, iterations: int):
+                    time_limit: float | None, iterations: int, warm_start: Plan | None = None):
     """A plan from the registered heuristic ``method`` ("" or "none": no plan); a method that
     declares an ``iterations`` parameter is given ``iterations`` when there is no time
-    limit."""
+    limit, one that declares ``warm_start`` the plan ``warm_start`` (if any)."""
     if method in ("", "none"):
         return None
     solver = get_solver(method)
-    params = {"iterations": iterations} if "iterations" in solver.params else {}
+    params: dict = {"iterations": iterations} if "iterations" in solver.params else {}
+    if warm_start is not None:
+        if "warm_start" not in solver.params:
+            return None
+        params["warm_start"] = warm_start
     # seed None would make the heuristic random: the exact solver stays deterministic
     result = solver(instance, seed=0 if seed is None else seed, time_limit=time_limit,
                     **params)
@@ -116,7 +120,15 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
 
     problem = Problem(instance)
     settings = Settings(max_enumerated_routes, max_labels, max_nodes, columns_per_class, cuts)
-    search = BranchAndPrice(problem, incumbent, clock, settings)
+
+    def polish(plan: Plan) -> Plan | None:
+        """The heuristic again, from the incumbent, with a second share of the time."""
+        share = (None if time_limit is None
+                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
+        return _heuristic_plan(instance, incumbent_method, 1 if seed is None else seed + 1,
+                               share, incumbent_iterations, warm_start=plan)
+
+    search = BranchAndPrice(problem, incumbent, clock, settings, polish)
     outcome, tree_bound = search.run(reachable_reward)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
