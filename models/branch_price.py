@@ -7,8 +7,9 @@ decisions (:mod:`.branching`). This module ties them together:
 * :meth:`BranchAndPrice.column_generation` solves a node's LP: heuristic pricing first, exact
   pricing to prove the LP optimum; after every exact round the Lagrangian bound
   ``z_RMP + sum_c upper_c max(0, best reduced profit of c)`` may prune the node early.
-* At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods and
-  violated subset-row cuts are added, both followed by more column generation.
+* At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods (for
+  the rest of the solve) and violated subset-row cuts are added, both followed by more
+  column generation.
 * At every node whose gap is small enough, reduced-cost enumeration lists every route that
   could be part of a better plan (reduced profit at least ``incumbent + 1 - z_LP`` with
   integer rewards) and the set-packing MIP over them closes the node.
@@ -291,6 +292,11 @@ class BranchAndPrice:
             if not self.master.elementary[p]:
                 cls, route = self.master.columns[p]
                 grown |= self.problem.pricers[cls].forbid_cycle(route)
+        if grown:  # the routes the grown neighbourhoods forbid leave the master
+            for p, (cls, route) in enumerate(self.master.columns):
+                if (not self.master.elementary[p]
+                        and not self.problem.pricers[cls].is_ng_route(route)):
+                    self.master.retired[p] = True
         return grown
 
     def add_cuts(self, lp: LPSolution) -> int:
@@ -305,15 +311,35 @@ class BranchAndPrice:
         self.stats["cuts"] = len(self.master.triples)
         return len(triples)
 
-    def strengthen_root(self, root: Node, result: NodeResult) -> NodeResult | None:
-        """ng growth and subset-row cuts at the root, each followed by column generation."""
+    def forbid_cycles(self, node: Node, result: NodeResult) -> NodeResult | None:
+        """While the node's LP optimum uses ng-routes with cycles, grow the neighbourhoods
+        along them and solve the LP again (at most :data:`NG_ROUNDS` times, within the same
+        time budget as the cuts: a round that runs over is undone)."""
+        budget = max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
         for _ in range(NG_ROUNDS):
+            saved = ([pricer.ng.copy() for pricer in self.problem.pricers],
+                     [pricer.ng_size.copy() for pricer in self.problem.pricers],
+                     list(self.master.retired))
             if not result.converged or not self.grow_ng(result.lp):
                 break
+            started = time.perf_counter()
+            grown = self.column_generation(node, deadline=started + budget)
+            budget -= time.perf_counter() - started
+            if grown is None:
+                if self.clock.expired():
+                    return None
+                # Smaller neighbourhoods allow every route found since: undo and resume.
+                for pricer, ng, size in zip(self.problem.pricers, saved[0], saved[1],
+                                            strict=True):
+                    pricer.ng, pricer.ng_size = ng, size
+                self.master.retired[:len(saved[2])] = saved[2]
+                return self.column_generation(node)
             self.stats["ng_growth_rounds"] += 1
-            result = self.column_generation(root)
-            if result is None:
-                return None
+            result = grown
+        return result
+
+    def strengthen_root(self, root: Node, result: NodeResult) -> NodeResult | None:
+        """Subset-row cuts at the root, each round followed by column generation."""
         self.stats["lp_bound"] = round(result.bound, 6)
         if not self.settings.cuts:
             return result
@@ -461,6 +487,13 @@ class BranchAndPrice:
         is_root = node.depth == 0
         result = self.column_generation(node)
         self.clock.phase("root_column_generation" if is_root else "tree")
+        if result is not None and result.converged:  # kept whatever stops what follows
+            node.bound = min(node.bound, result.bound)
+        if result is not None and is_root:
+            # (at the root only: grown neighbourhoods slow every later pricing, and at nodes
+            # that cost more than the weaker bounds of their cycles; p3.2.p: 71 nodes and
+            # proven in 20 s, 3 nodes with growth at nodes)
+            result = self.forbid_cycles(node, result)
         if result is not None and is_root and result.converged:
             result = self.strengthen_root(node, result)
             self.clock.phase("root_column_generation")

@@ -62,6 +62,7 @@ class RouteMaster:
         self._artificials = rows
         self.columns: list[Column] = []
         self.elementary: list[bool] = []
+        self.retired: list[bool] = []  # columns switched off at every node
         self._keys: set[Column] = set()
         self.triples: list[tuple[int, int, int]] = []
 
@@ -75,6 +76,7 @@ class RouteMaster:
         self.columns.append(key)
         visits = Counter(route)
         self.elementary.append(len(visits) == len(route))
+        self.retired.append(False)
         index = [t - 1 for t in visits] + [self.n + cls]
         value = [float(k) for k in visits.values()] + [1.0]
         for s, triple in enumerate(self.triples):
@@ -115,9 +117,10 @@ class RouteMaster:
         self.model.changeRowsBounds(rows, np.arange(rows, dtype=np.int32), lower, upper)
 
     def set_columns(self, enabled: np.ndarray) -> None:
-        """Column upper bounds of a node: ``inf`` where ``enabled``, 0 elsewhere."""
+        """Column upper bounds of a node: ``inf`` where ``enabled`` and not retired, 0
+        elsewhere."""
         count = len(self.columns)
-        upper = np.where(enabled[:count], INF, 0.0)
+        upper = np.where(enabled[:count] & ~np.asarray(self.retired, dtype=np.bool_), INF, 0.0)
         self.model.changeColsBounds(count, np.arange(self._artificials,
                                                      self._artificials + count,
                                                      dtype=np.int32),

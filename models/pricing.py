@@ -25,7 +25,10 @@ from .labelling import (
 )
 
 #: Targets in each target's initial ng-neighbourhood (besides itself), nearest by leg time.
-NG_SIZE = 8
+#: Small on purpose: memory weakens dominance, and on long routes (Chao set 4) column
+#: generation with 8 did not converge in 20 s where 3 converges in 5-7 s; the cycles the LP
+#: actually uses grow the neighbourhoods where needed.
+NG_SIZE = 3
 #: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
 NG_MAX = 24
 
@@ -131,6 +134,17 @@ class ClassPricer:
                         grown = True
             last_seen[target] = pos
         return grown
+
+    def is_ng_route(self, route: tuple[int, ...]) -> bool:
+        """True when the current neighbourhoods allow ``route`` (no revisit of a target in
+        the memory)."""
+        memory: set[int] = set()
+        for target in route:
+            if target in memory:
+                return False
+            memory = {t for t in memory if self.ng[target, (t - 1) >> 6]
+                      & (np.uint64(1) << np.uint64((t - 1) & 63))} | {target}
+        return True
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
                deadline, elementary):
