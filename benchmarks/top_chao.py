@@ -15,10 +15,11 @@ running after ``--kill-after`` seconds gives a row with status ``error``; its me
 
 Rows are appended to ``--out`` as they finish, so an interrupted run resumes where it stopped:
 instances already in the file are skipped (``--redo`` runs them again and replaces their rows).
-Resume with the same ``--time-limit``: the file does not record it. At the end the file is
-rewritten sorted by set, then Chao's order. Columns: instance, set, n (targets), m (UAVs), tmax,
-best_known (Kim, Li & Lim 2013), reward (the evaluator's), bound, status, seconds (wall time of
-the solve), nodes, proof, feasible (the evaluator's verdict), reachable_reward.
+Each row records its time limit and the commit of the code it ran, so a file resumed at
+another limit or after a change says so. At the end the file is rewritten sorted by set, then
+Chao's order. Columns: instance, set, n (targets), m (UAVs), tmax, best_known (Kim, Li & Lim
+2013), reward (the evaluator's), bound, status, seconds (wall time of the solve), time_limit,
+nodes, proof, feasible (the evaluator's verdict), reachable_reward, commit.
 
 Checks, printed as WARN lines and counted in the summary: a proven optimum below the
 best-known value, a bound below the best-known value or the reward, and an infeasible plan are
@@ -51,7 +52,7 @@ import etop  # noqa: E402 - the thread limits must be set before numba loads
 
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("instance", "set", "n", "m", "tmax", "best_known", "reward", "bound", "status",
-          "seconds", "time_limit", "nodes", "proof", "feasible", "reachable_reward")
+          "seconds", "time_limit", "nodes", "proof", "feasible", "reachable_reward", "commit")
 ERROR_FIELDS = ("instance", "message")
 #: Marks the child's result line on its standard output (the solver may print too).
 MARKER = "TOP_CHAO_RESULT "
@@ -167,7 +168,7 @@ def parse(row: dict) -> dict:
     out: dict = {}
     for key in FIELDS:
         value = row.get(key) or ""
-        if key in ("instance", "status", "proof"):
+        if key in ("instance", "status", "proof", "commit"):
             out[key] = value or None
         elif key == "feasible":
             out[key] = {"True": True, "False": False}.get(value)
@@ -296,12 +297,18 @@ def markdown(table: list[list[str]]) -> list[str]:
 
 
 def source_commit() -> str:
-    """The commit of the checkout etop is imported from, flagged when its code is edited."""
+    """The commit of the checkout etop is imported from, flagged when its code is edited; for
+    an installed (not editable) etop, the commit of this script's checkout, which is what
+    ``pip install .`` from it installed."""
     folder = Path(etop.__file__).resolve().parent
     found = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
                            capture_output=True, text=True)
     if found.returncode != 0:
-        return "unknown (not a git checkout)"
+        folder = ROOT
+        found = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
+                               capture_output=True, text=True)
+        if found.returncode != 0:
+            return "unknown (not a git checkout)"
     top = subprocess.run(["git", "-C", str(folder), "rev-parse", "--show-toplevel"],
                          capture_output=True, text=True).stdout.strip()
     dirty = subprocess.run(["git", "-C", top, "status", "--porcelain", "--", "etop", "models",
@@ -376,6 +383,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs < 1 or args.time_limit <= 0:
         parser.error("--jobs must be at least 1 and --time-limit positive")
     kill_after = args.kill_after or 2 * args.time_limit + 300
+    commit = source_commit().split()[0]  # each row records the code it ran
     errors_path = args.out.with_suffix(".errors.csv")
     args.out.parent.mkdir(parents=True, exist_ok=True)
 
@@ -399,6 +407,7 @@ def main(argv: list[str] | None = None) -> int:
                                nodes=None, proof=None, feasible=None)
                     message, rss = f"{type(exc).__name__}: {exc}", None
                 row["time_limit"] = args.time_limit
+                row["commit"] = commit
                 append(args.out, FIELDS, cells(row))
                 if message:
                     append(errors_path, ERROR_FIELDS, {"instance": name, "message": message})
