@@ -46,6 +46,10 @@ BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
 #: Column generation prices exactly at least every this many rounds: the Lagrangian bound
 #: it gives keeps a valid bound coming while the LP is still far from converged.
 EXACT_PRICING_EVERY = 10
+#: With a time limit, one exact pricing call gets at most this share of the time left (at
+#: least EXACT_CALL_SECONDS); one that runs over is replaced by the relaxed pricing's bound.
+EXACT_CALL_SHARE = 0.25
+EXACT_CALL_SECONDS = 2.0
 #: Labels of one heuristic pricing call (its routes are a subset, so any cap is safe).
 HEURISTIC_LABELS = 200_000
 #: Rounds of subset-row separation at the root, cuts per round, cuts in all.
@@ -74,8 +78,6 @@ ROOT_ENUMERATION_LABELS = 1_000_000
 COLUMN_MIP_EVERY = 50
 COLUMN_MIP_SECONDS = 2.0
 COLUMN_MIP_NODES = 500
-#: Without a time limit a set-packing MIP still stops after this many seconds.
-PACKING_SECONDS = 30.0
 
 
 class Clock:
@@ -97,9 +99,12 @@ class Clock:
     def expired(self) -> bool:
         return self.remaining() <= 0
 
-    def packing_seconds(self) -> float:
-        """HiGHS time for a set-packing MIP: what is left, at most :data:`PACKING_SECONDS`."""
-        return max(0.01, min(self.remaining(), PACKING_SECONDS))
+    def packing_seconds(self) -> float | None:
+        """HiGHS time for a heuristic set-packing MIP: what is left, at most
+        :data:`COLUMN_MIP_SECONDS`; None (HiGHS node limits only) without a time limit."""
+        if self.limit is None:
+            return None
+        return max(0.01, min(self.remaining(), COLUMN_MIP_SECONDS))
 
     def phase(self, name: str) -> None:
         """Charge the time since the last call to phase ``name``."""
@@ -206,10 +211,12 @@ class BranchAndPrice:
             for target in np.flatnonzero(pricer.reachable):
                 self.master.add(c, (int(target),))
         self.add_plan_columns(incumbent.plan)
-        self.cuts = Cuts.build(problem.instance.n, [], np.zeros(0))
         self.stats: dict = {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
-                            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0}
+                            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0,
+                            "branch_class": 0, "branch_target": 0, "branch_target_class": 0,
+                            "branch_arc": 0}
         self.unresolved: list[float] = []  # bounds of nodes a label limit left open
+        self.node_bound = math.inf  # the best bound column generation found for its node
         self.root_enumerated = False  # the root's enumeration closed the tree
         self.failed_enumeration_gap = math.inf
 
@@ -246,43 +253,65 @@ class BranchAndPrice:
         master.set_columns(node.allows(master.columns))
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
-        bound = node.bound
+        self.node_bound = bound = node.bound
         since_exact = 0  # heuristic rounds since the last exact one
         while True:
             heuristic = since_exact < EXACT_PRICING_EVERY
             if time.perf_counter() >= deadline:
                 return None
             self.stats["cg_iterations"] += 1
-            lp = master.solve()
+            lp = master.solve(None if math.isinf(deadline) else deadline - time.perf_counter())
+            if lp is None:
+                return None
             values = self._values(lp)
             cuts = self._cut_view(lp)
             added = 0
-            exact = True
+            exact = bounded = True  # every class priced exactly / every class bounded
             best_gain = np.zeros(len(problem.pricers))
+            # With a time limit one exact call may not take all of it: a relaxed pricing
+            # still bounds the class when it runs over.
+            call_deadline = deadline
+            if not heuristic and math.isfinite(deadline):
+                left = deadline - time.perf_counter()
+                call_deadline = time.perf_counter() + max(EXACT_CALL_SECONDS,
+                                                          EXACT_CALL_SHARE * left)
             for c, pricer in enumerate(problem.pricers):
+                if node.class_upper[c] < 0.5:  # the node allows the class no route
+                    continue
                 found_exact, gain, routes = pricer.price(
                     values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c], cuts=cuts,
                     heuristic=heuristic,
                     max_labels=HEURISTIC_LABELS if heuristic else self.settings.max_labels,
-                    max_columns=self.settings.columns_per_class, deadline=deadline)
-                exact &= found_exact
-                best_gain[c] = gain
+                    max_columns=self.settings.columns_per_class,
+                    deadline=min(deadline, call_deadline))
                 # (every priced route obeys the node: the restriction is the node's graph)
                 added += sum(master.add(c, route) for route in routes)
+                if not heuristic and not found_exact:
+                    found_bound, gain, _ = pricer.price(
+                        values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c],
+                        cuts=cuts, relaxed=True, max_labels=self.settings.max_labels,
+                        max_columns=1, deadline=deadline)
+                    bounded &= found_bound
+                exact &= found_exact
+                best_gain[c] = gain
             since_exact = since_exact + 1 if heuristic else 0
             if heuristic and not added:
                 since_exact = EXACT_PRICING_EVERY
                 continue
-            if exact and not heuristic:
+            if bounded and not heuristic:
                 lagrangian = lp.value + float((node.class_upper
                                                * np.maximum(0.0, best_gain)).sum())
-                bound = min(bound, lagrangian + BOUND_EPS)
+                self.node_bound = bound = min(bound, lagrangian + BOUND_EPS)
                 if self.rounded(bound) < self.cutoff():
                     return NodeResult(bound, lp, False)
             if not added:
                 if not exact:  # a label limit or the deadline stopped the exact pricing
+                    if bounded and time.perf_counter() < deadline:
+                        continue  # the relaxed bound holds; try the exact pricing again
                     return None
-                return NodeResult(min(bound, lp.value + BOUND_EPS), lp, True)
+                # routes priced below PRICING_EPS may still improve the LP by that much
+                slack = PRICING_EPS * float(node.class_upper.sum()) + BOUND_EPS
+                return NodeResult(min(bound, lp.value + slack), lp, True)
 
     # ---- root-only strengthening ----------------------------------------------------------
     def grow_ng(self, lp: LPSolution) -> bool:
@@ -303,19 +332,27 @@ class BranchAndPrice:
         room = MAX_CUTS - len(self.master.triples)
         if room <= 0:
             return 0
-        triples = violated_triples(self.master.columns, lp.z, self.problem.instance.n,
-                                   limit=min(room, CUTS_PER_ROUND),
+        triples = violated_triples(self.master.columns, lp.z, limit=min(room, CUTS_PER_ROUND),
                                    known=set(self.master.triples))
         for triple in triples:
             self.master.add_cut(triple)
         self.stats["cuts"] = len(self.master.triples)
         return len(triples)
 
+    def strengthening_budget(self) -> float:
+        """Seconds the column generation after ng growth (and, again, after cuts) may take:
+        as long as everything before it, at least CUT_MIN_SECONDS; unlimited without a time
+        limit, so that the solver stays deterministic. (Grown neighbourhoods and cut duals
+        weaken the dominance: the pricing can become much slower.)"""
+        if self.clock.limit is None:
+            return math.inf
+        return max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
+
     def forbid_cycles(self, node: Node, result: NodeResult) -> NodeResult | None:
         """While the node's LP optimum uses ng-routes with cycles, grow the neighbourhoods
         along them and solve the LP again (at most :data:`NG_ROUNDS` times, within the same
         time budget as the cuts: a round that runs over is undone)."""
-        budget = max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
+        budget = self.strengthening_budget()
         for _ in range(NG_ROUNDS):
             saved = ([pricer.ng.copy() for pricer in self.problem.pricers],
                      [pricer.ng_size.copy() for pricer in self.problem.pricers],
@@ -344,8 +381,7 @@ class BranchAndPrice:
         if not self.settings.cuts:
             return result
         self.clock.phase("root_column_generation")
-        # Column generation with cuts may take this long: their duals weaken the dominance.
-        budget = max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
+        budget = self.strengthening_budget()
         for _ in range(CUT_ROUNDS):
             if not result.converged or self.rounded(result.bound) < self.cutoff():
                 break
@@ -380,8 +416,7 @@ class BranchAndPrice:
                                                          self.master.elementary, strict=True)
                    if elementary]
         _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, columns,
-                                     time_limit=None if self.clock.limit is None
-                                     else min(COLUMN_MIP_SECONDS, self.clock.packing_seconds()),
+                                     time_limit=self.clock.packing_seconds(),
                                      max_nodes=COLUMN_MIP_NODES)
         if self.incumbent.offer(self.problem.plan_of(chosen)):
             self.add_plan_columns(self.incumbent.plan)
@@ -431,15 +466,14 @@ class BranchAndPrice:
     def pack_best_routes(self, pool: list[Column], values: np.ndarray,
                          lp: LPSolution) -> None:
         """A primal heuristic for a pool too large to prove anything: the set-packing MIP over
-        its ``max_enumerated_routes`` routes of largest reduced profit."""
+        its ``max_enumerated_routes`` routes of largest reduced profit (cut duals left out)."""
         if self.clock.expired() or not self.settings.max_enumerated_routes:
             return
         gains = np.array([values[list(route)].sum() - lp.mu[c] for c, route in pool])
         keep = np.argsort(-gains, kind="mergesort")[: self.settings.max_enumerated_routes]
         _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies,
                                      [pool[p] for p in keep],
-                                     time_limit=None if self.clock.limit is None
-                                     else min(COLUMN_MIP_SECONDS, self.clock.packing_seconds()),
+                                     time_limit=self.clock.packing_seconds(),
                                      max_nodes=COLUMN_MIP_NODES)
         if self.incumbent.offer(self.problem.plan_of(chosen)):
             self.add_plan_columns(self.incumbent.plan)
@@ -497,7 +531,8 @@ class BranchAndPrice:
         if result is not None and is_root and result.converged:
             result = self.strengthen_root(node, result)
             self.clock.phase("root_column_generation")
-        if result is None:
+        if result is None:  # stopped: what column generation bounded still holds
+            node.bound = min(node.bound, self.node_bound)
             return None
         node.bound = min(node.bound, result.bound)
         if is_root:
@@ -505,6 +540,9 @@ class BranchAndPrice:
         plan = self.integral_plan(result.lp) if result.converged else None
         if plan is not None:
             self.incumbent.offer(plan)
+            if self.incumbent.reward < self.rounded(result.lp.value) - 1e-9:
+                plan = None  # the evaluator refused it: branch on
+
         if is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0:
             self.column_mip()
             self.clock.phase("column_mip")
@@ -528,10 +566,12 @@ class BranchAndPrice:
             self.failed_enumeration_gap = min(self.failed_enumeration_gap, gap)
             if self.rounded(node.bound) < self.cutoff():
                 return []
-        children = branch(node, self.master.columns, result.lp.z, self.problem.instance.n,
-                          len(self.problem.copies), node.bound)
+        split = branch(node, self.master.columns, result.lp.z, self.problem.instance.n,
+                       len(self.problem.copies), node.bound)
         self.clock.phase("tree")
-        if children is None:
+        if split is None:
             self.unresolved.append(node.bound)
             return []
+        rule, children = split
+        self.stats[f"branch_{rule}"] += 1
         return children

@@ -18,7 +18,7 @@ flow is, the routes are the paths of the arc flows: the LP optimum is a plan.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,7 +35,7 @@ class Node:
 
     ``class_lower``/``class_upper`` route counts by class; ``served`` bool by target id - 1;
     ``forbidden`` (classes x n+1) bool by class and vertex id; ``banned`` (n+1 x n+1) bool
-    arcs; ``successor``/``predecessor`` by vertex id, -1 when no arc is forced. ``bound`` is
+    arcs; ``successor`` by vertex id, -1 when no arc out of it is forced. ``bound`` is
     the parent's LP bound (valid for the node), ``depth`` its depth.
     """
 
@@ -45,23 +45,20 @@ class Node:
     forbidden: np.ndarray
     banned: np.ndarray
     successor: np.ndarray
-    predecessor: np.ndarray
     bound: float
     depth: int = 0
-    label: str = field(default="root")
 
     @classmethod
     def root(cls, n: int, copies: list[int], bound: float) -> Node:
         classes = len(copies)
         return cls(np.zeros(classes), np.asarray(copies, dtype=np.float64),
                    np.zeros(n, dtype=np.bool_), np.zeros((classes, n + 1), dtype=np.bool_),
-                   np.zeros((n + 1, n + 1), dtype=np.bool_), np.full(n + 1, -1),
-                   np.full(n + 1, -1), bound)
+                   np.zeros((n + 1, n + 1), dtype=np.bool_), np.full(n + 1, -1), bound)
 
-    def child(self, label: str, bound: float) -> Node:
+    def child(self, bound: float) -> Node:
         return Node(self.class_lower.copy(), self.class_upper.copy(), self.served.copy(),
-                    self.forbidden.copy(), self.banned.copy(), self.successor.copy(),
-                    self.predecessor.copy(), bound, self.depth + 1, label)
+                    self.forbidden.copy(), self.banned.copy(), self.successor.copy(), bound,
+                    self.depth + 1)
 
     @property
     def restricts_arcs(self) -> bool:
@@ -108,7 +105,6 @@ def _ban_target(node: Node, target: int) -> None:
 def _force_arc(node: Node, i: int, j: int) -> None:
     """Arc (i, j) forced: j's only predecessor is i and, unless i is the depot, i's only
     successor is j (i may not end a route)."""
-    node.predecessor[j] = i
     others = np.ones(node.banned.shape[0], dtype=np.bool_)
     others[i] = False
     node.banned[others, j] = True
@@ -127,9 +123,10 @@ def _most_fractional(values: np.ndarray) -> int | None:
 
 
 def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: int,
-           bound: float) -> list[Node] | None:
-    """The two children of ``node`` by the first rule that finds a fractional quantity in
-    the LP optimum ``z`` (by column), each with ``bound``; None when nothing is fractional."""
+           bound: float) -> tuple[str, list[Node]] | None:
+    """The rule (``class``, ``target``, ``target_class`` or ``arc``) and the two children of
+    ``node`` by the first rule that finds a fractional quantity in the LP optimum ``z`` (by
+    column), each with ``bound``; None when nothing is fractional."""
     used = np.flatnonzero(z > FRACTIONAL)
     count = np.zeros(classes)
     by_class = np.zeros((classes, n + 1))
@@ -144,36 +141,33 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
             previous = target
     c = _most_fractional(count)
     if c is not None:
-        low, high = node.child(f"class {c} <= {int(np.floor(count[c]))}", bound), \
-            node.child(f"class {c} >= {int(np.ceil(count[c]))}", bound)
+        low, high = node.child(bound), node.child(bound)
         low.class_upper[c] = np.floor(count[c])
         high.class_lower[c] = np.ceil(count[c])
-        return [low, high]
+        return "class", [low, high]
     served = by_class.sum(axis=0)
     target = _most_fractional(served)
     if target is not None:
-        no, yes = node.child(f"not {target}", bound), node.child(f"serve {target}", bound)
+        no, yes = node.child(bound), node.child(bound)
         _ban_target(no, target)
         yes.served[target - 1] = True
-        return [no, yes]
+        return "target", [no, yes]
     index = _most_fractional(by_class.ravel())
     if index is not None:
         c, target = divmod(index, n + 1)
-        no, only = node.child(f"{target} not by {c}", bound), \
-            node.child(f"{target} only by {c}", bound)
+        no, only = node.child(bound), node.child(bound)
         no.forbidden[c, target] = True
         only.forbidden[:, target] = True
         only.forbidden[c, target] = False
-        return [no, only]
+        return "target_class", [no, only]
     if arcs:
         keys = list(arcs)
         flows = np.array([arcs[key] for key in keys])
         index = _most_fractional(flows)
         if index is not None:
             i, j = keys[index]
-            banned, forced = node.child(f"ban {i}-{j}", bound), \
-                node.child(f"force {i}-{j}", bound)
+            banned, forced = node.child(bound), node.child(bound)
             banned.banned[i, j] = True
             _force_arc(forced, i, j)
-            return [banned, forced]
+            return "arc", [banned, forced]
     return None

@@ -18,7 +18,7 @@ from .master import Column, cut_coefficient
 MIN_VIOLATION = 0.05
 
 
-def violated_triples(columns: list[Column], z: np.ndarray, n: int, *, limit: int,
+def violated_triples(columns: list[Column], z: np.ndarray, *, limit: int,
                      known: set[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
     """At most ``limit`` triples (target ids, sorted) whose cut the LP optimum ``z`` (by
     column) violates by more than :data:`MIN_VIOLATION`, most violated first; ``known``

@@ -82,6 +82,23 @@ def _grow(array, size):
 
 
 @numba.njit(cache=True)
+def _cut_loss(mine, theirs, cut_dual):
+    """The duals of the cuts whose state bit ``mine`` has and ``theirs`` has not: what the
+    first label may still pay that the second will not."""
+    loss = 0.0
+    for w in range(mine.size):
+        extra = mine[w] & ~theirs[w]
+        while extra:
+            low = extra & (~extra + np.uint64(1))
+            bit = 0
+            while (np.uint64(1) << np.uint64(bit)) != low:
+                bit += 1
+            loss += cut_dual[w * 64 + bit]
+            extra ^= low
+    return loss
+
+
+@numba.njit(cache=True)
 def _completion(v, t, memory, T, service, end_leg, limit, min_end, order, weight, profit):
     """Fractional-knapsack bound on the profit any extension of the label can still add."""
     budget = limit - t - min_end
@@ -130,11 +147,13 @@ def _knapsack_order(T, service, profit, allowed, end_leg):
 
 
 @numba.njit(cache=True)
-def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr, cut_idx,
-                 cut_dual, n_cuts, threshold, mode, max_labels, deadline):
+def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
+                 cut_idx, cut_dual, n_cuts, threshold, mode, max_labels, deadline):
     """Grow the routes of one class whose profit can exceed ``threshold``.
 
-    ``T`` (V x V) leg times (``inf`` for a forbidden arc), ``service`` and ``profit`` by vertex
+    ``T`` (V x V) leg times (``inf`` for a forbidden arc), ``T_full`` the same without
+    forbidden arcs (the completion bound needs every arc: a target a banned arc makes
+    unreachable directly may still be reached through others), ``service`` and ``profit`` by vertex
     id, ``allowed`` bool by vertex id (targets the routes may visit), ``can_end`` bool by
     vertex id (where a route may stop), ``end_leg`` the last leg to the end point (zeros
     without one), ``limit`` = :attr:`etop.Instance.build_limit`, ``ng`` (V x words) the
@@ -153,7 +172,7 @@ def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_p
     words = ng.shape[1]
     cut_words = n_cuts // 64 + 1
     adaptive = mode != ENUMERATE
-    order, weight, min_end = _knapsack_order(T, service, profit, allowed, end_leg)
+    order, weight, min_end = _knapsack_order(T_full, service, profit, allowed, end_leg)
     best_ratio = 0.0
     if order.size:
         first = order[0]
@@ -193,8 +212,8 @@ def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_p
         v = lab_v[a]
         p = lab_p[a]
         # The full knapsack bound once per label; its extensions get the cheap ratio bound.
-        reach = p + _completion(v, t, lab_mem[a], T, service, end_leg, limit, min_end, order,
-                                weight, profit)
+        reach = p + _completion(v, t, lab_mem[a], T_full, service, end_leg, limit, min_end,
+                                order, weight, profit)
         if (reach <= threshold) if adaptive else (reach < threshold):
             continue
         for j in range(1, n_vertices):
@@ -267,18 +286,7 @@ def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_p
                                 if lab_mem[c, w] & ~memory[w]:
                                     subset = False
                                     break
-                            if subset:
-                                loss = 0.0
-                                for w in range(cut_words):
-                                    extra = lab_cut[c, w] & ~state[w]
-                                    while extra:
-                                        low = extra & (~extra + np.uint64(1))
-                                        bit = 0
-                                        while (np.uint64(1) << np.uint64(bit)) != low:
-                                            bit += 1
-                                        loss += cut_dual[w * 64 + bit]
-                                        extra ^= low
-                                if pc - loss >= p2:
+                            if subset and pc - _cut_loss(lab_cut[c], state, cut_dual) >= p2:
                                     dominated = True
                                     break
                         # the new label dominates c?
@@ -288,18 +296,7 @@ def label_routes(T, service, profit, allowed, can_end, end_leg, limit, ng, cut_p
                                 if memory[w] & ~lab_mem[c, w]:
                                     subset = False
                                     break
-                            if subset:
-                                loss = 0.0
-                                for w in range(cut_words):
-                                    extra = state[w] & ~lab_cut[c, w]
-                                    while extra:
-                                        low = extra & (~extra + np.uint64(1))
-                                        bit = 0
-                                        while (np.uint64(1) << np.uint64(bit)) != low:
-                                            bit += 1
-                                        loss += cut_dual[w * 64 + bit]
-                                        extra ^= low
-                                if p2 - loss >= pc:
+                            if subset and p2 - _cut_loss(state, lab_cut[c], cut_dual) >= pc:
                                     lab_alive[c] = False
                     prev = c
                     c = lab_next[c]

@@ -19,9 +19,7 @@ from dataclasses import dataclass
 import highspy
 import numpy as np
 
-from etop.packing import INF, packing_model
-
-Column = tuple[int, tuple[int, ...]]  # (speed class, targets in visiting order)
+from etop.packing import INF, Column, packing_model
 
 
 @dataclass(frozen=True)
@@ -126,12 +124,22 @@ class RouteMaster:
                                                      dtype=np.int32),
                                     np.zeros(count), upper)
 
-    def solve(self) -> LPSolution:
-        """Solve the LP; raises RuntimeError if HiGHS does not reach an optimum."""
+    def solve(self, time_limit: float | None = None) -> LPSolution | None:
+        """Solve the LP within ``time_limit`` seconds (None: no limit); None when the limit
+        stopped HiGHS or it ended without an optimum even from a cold start (numerical
+        trouble, seen once as status ``kUnknown`` on Chao's p5.2.v): the caller then treats
+        the node as stopped, never as solved."""
+        self.model.setOptionValue("time_limit",
+                                  INF if time_limit is None else max(0.01, float(time_limit)))
         self.model.run()
         status = self.model.getModelStatus()
+        if status not in (highspy.HighsModelStatus.kOptimal,
+                          highspy.HighsModelStatus.kTimeLimit):
+            self.model.clearSolver()  # drop the warm basis and try once from scratch
+            self.model.run()
+            status = self.model.getModelStatus()
         if status != highspy.HighsModelStatus.kOptimal:
-            raise RuntimeError(f"HiGHS master LP ended with status {status}")
+            return None
         solution = self.model.getSolution()
         duals = np.asarray(solution.row_dual, dtype=np.float64)
         values = np.asarray(solution.col_value, dtype=np.float64)

@@ -113,6 +113,10 @@ class ClassPricer:
             set_bits(self.ng[j], [j, *nearest[j - 1]])
             self.ng_size[j] = size + 1
         self.elementary = full_neighbourhoods(n, self.travel.shape[0])
+        # Memory of the last target only: the cheapest relaxation, for a quick valid bound.
+        self.singletons = np.zeros_like(self.ng)
+        for j in range(1, n + 1):
+            set_bits(self.singletons[j], [j])
         self.no_cuts = Cuts.build(n, [], np.zeros(0))
 
     def unrestricted(self) -> Restriction:
@@ -147,36 +151,41 @@ class ClassPricer:
         return True
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
-               deadline, elementary):
+               deadline, neighbourhoods):
         travel = self.travel if restriction.travel is None else restriction.travel
         allowed = restriction.allowed
         if mode != ENUMERATE and restriction.travel is None:
             # With triangle-inequality times a target of value <= 0 never improves a route
             # (a forced arc may need one, so not at nodes that restrict arcs).
             allowed = allowed & (values > 0.0)
-        return label_routes(travel, self.service, values, allowed, restriction.can_end,
-                            self.end_leg, self.limit, self.elementary if elementary else self.ng,
+        return label_routes(travel, self.travel, self.service, values, allowed,
+                            restriction.can_end,
+                            self.end_leg, self.limit, neighbourhoods,
                             cuts.ptr, cuts.index, cuts.dual, cuts.dual.size,
                             float(offset + threshold), mode, int(max_labels), float(deadline))
 
     def price(self, values: np.ndarray, offset: float, *, eps: float,
               restriction: Restriction | None = None, cuts: Cuts | None = None,
-              heuristic: bool = False, max_labels: int, max_columns: int,
+              heuristic: bool = False, relaxed: bool = False, max_labels: int,
+              max_columns: int,
               deadline: float = np.inf) -> tuple[bool, float, list[tuple[int, ...]]]:
         """ng-routes whose value exceeds ``eps``, best first (at most ``max_columns``).
 
         Returns ``(exact, best, routes)``: when ``exact`` (not heuristic, no label limit, not
-        stopped at ``deadline``) ``best`` is an upper bound on every ng-route's value, so on
-        every elementary route's (at least ``eps``).
+        stopped at ``deadline``) ``best`` is an upper bound on every elementary route's value
+        (at least ``eps``). ``relaxed`` prices walks that only may
+        not repeat a target at once (a memory of one target): fast, and its ``best`` is still
+        such a bound; its routes may have cycles the current neighbourhoods forbid, so they
+        are not returned.
         """
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
         status, best, out, last, parent, profit = self._label(
             values, offset, eps, restriction, cuts, HEURISTIC if heuristic else PRICE,
-            max_labels, deadline, False)
+            max_labels, deadline, self.singletons if relaxed else self.ng)
         routes: list[tuple[int, ...]] = []
-        if out.size:
+        if out.size and not relaxed:
             gains = profit[out] - offset
             order = np.argsort(-gains, kind="mergesort")[: 4 * max_columns]
             offsets, flat = trace_routes(out[order], last, parent)
@@ -204,7 +213,7 @@ class ClassPricer:
         values = np.ascontiguousarray(values, dtype=np.float64)
         status, _, out, last, parent, _ = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
-            True)
+            self.elementary)
         if status != COMPLETE:
             return False, []
         offsets, flat = trace_routes(out, last, parent)

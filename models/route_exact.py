@@ -92,7 +92,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     reachable_reward = instance.reachable_reward
     stats: dict = {"bound_source": "reachable_reward", "lp_bound": None, "root_bound": None,
                    "gap": None, "columns": 0, "enumerated_routes": 0, "proof": None,
-                   "nodes": 0, "cuts": 0, "cg_iterations": 0}
+                   "nodes": 0, "cuts": 0, "cg_iterations": 0, "branch_class": 0,
+                   "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
     bound = reachable_reward
 
     def finish(status: str) -> Result:

@@ -12,6 +12,7 @@ from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance
 
 import etop
 from etop import EtopError, Instance, evaluate
+from etop.evaluate import route_time
 
 QUICK = {"incumbent_iterations": 200}
 
@@ -80,7 +81,7 @@ def test_column_generation_lp_equals_the_lp_over_all_routes(seed: int) -> None:
         instance = instance.replace(end=(150.0, -100.0))
     result = etop.solve(instance, "exact", incumbent_method="none")
     _check(instance, result)
-    assert result.stats["bound_source"] in ("cg_lp", "optimum")
+    assert result.stats["bound_source"] in ("root_lp", "optimum")
     assert result.stats["lp_bound"] == pytest.approx(_all_routes_lp(instance), abs=1e-5)
 
 
@@ -159,6 +160,42 @@ def test_branch_and_price_alone_matches_brute_force_on_fractional_instances() ->
         assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
 
 
+def test_pricing_at_nodes_that_ban_and_force_arcs_is_exact() -> None:
+    # The best route under a node's arc decisions, by the labelling and by brute force over
+    # every order of every target subset (the completion bound must not treat a banned arc
+    # as a target out of reach).
+    from etop.models import branching
+    from etop.models.branch_price import Problem
+    rng = np.random.default_rng(25)
+    for trial in range(60):
+        instance = random_tiny_instance(rng, f"tiny-{trial}")
+        n = instance.n
+        if n < 3:
+            continue
+        pricer = Problem(instance).pricers[0]
+        pricer.ng = pricer.elementary  # elementary routes: the best one is the brute force's
+        node = branching.Node.root(n, [1], 0.0)
+        i, j = (int(v) for v in rng.choice(np.arange(1, n + 1), 2, replace=False))
+        branching._force_arc(node, i, j)
+        for a, b in rng.integers(0, n + 1, (3, 2)):
+            if b > 0 and a != b:
+                node.banned[a, b] = True
+        restriction = node.restriction(0, pricer.reachable, pricer.travel)
+        values = np.concatenate([[0.0], rng.normal(1.0, 2.0, n)])
+        exact, best, _ = pricer.price(values, 0.0, eps=1e-6, restriction=restriction,
+                                      max_labels=10**6, max_columns=5)
+        assert exact
+        truth = -np.inf
+        k = instance.speed_classes()[0][1][0]
+        for size in range(1, n + 1):
+            for route in itertools.permutations(range(1, n + 1), size):
+                if not node.allows([(0, route)])[0] or not pricer.reachable[list(route)].all():
+                    continue
+                if route_time(instance, k, list(route)) <= instance.build_limit:
+                    truth = max(truth, values[list(route)].sum())
+        assert best == pytest.approx(max(truth, 1e-6)), trial
+
+
 def test_bound_is_valid_wherever_the_tree_search_stops() -> None:
     # Stopping after 1, 2, ... nodes reports the best open node's bound: never below the
     # optimum, and equal to it once the tree is closed.
@@ -206,8 +243,8 @@ def test_subset_row_cuts_are_valid_and_tighten_the_root() -> None:
     assert tighter > 0
 
 
-def test_a_300_target_instance_is_solved_within_its_limit_with_a_valid_bound() -> None:
-    # Bitsets are sized to n: no target limit; the clock stops the pricing in time.
+def test_a_300_target_instance_gets_a_bound_below_the_total_within_its_limit() -> None:
+    # Bitsets are sized to n (no 128-target limit any more); the clock stops the pricing.
     instance = etop.suite_instance("xl-tight-00")
     limit = 10.0
     etop.solve(etop.suite_instance("small-00"), "exact")  # compiled before the clock
@@ -216,7 +253,9 @@ def test_a_300_target_instance_is_solved_within_its_limit_with_a_valid_bound() -
     elapsed = time.perf_counter() - start
     _check(instance, result)
     assert elapsed <= limit + max(1.0, 0.05 * limit)
-    assert result.status == "time_limit" and result.reward > 0
+    assert result.status in ("time_limit", "feasible") and result.reward > 0
+    # column generation does not converge in 10 s, but the relaxed pricing bounds it
+    assert result.bound < instance.reachable_reward
 
 
 def test_no_time_limit_gives_a_plan_that_does_not_depend_on_the_clock() -> None:
