@@ -76,8 +76,8 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
     ``time_limit`` (seconds) covers building the model too; ``max_nodes`` caps HiGHS'
-    branch-and-bound nodes (a limit that, unlike the clock, keeps the answer deterministic). Returns ``(proven, value, chosen
-    columns)``: ``proven`` when HiGHS closed the gap (gap 0),
+    branch-and-bound nodes (a limit that, unlike the clock, keeps the answer deterministic).
+    Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
     start = time.perf_counter()
