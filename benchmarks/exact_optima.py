@@ -1,17 +1,17 @@
-"""Proven optima and bounds of the route-based exact solver on the named suites.
+"""Proven optima and bounds of the exact solver (branch-and-price) on the named suites.
 
 Usage (from the repository root, one thread)::
 
-    nice /work/venv/bin/python benchmarks/exact_optima.py [--suites small medium large]
-        [--time-limit 30] [--out results]
+    nice /work/venv/bin/python benchmarks/exact_optima.py [--suites small medium large
+        medium-tight large-tight] [--time-limit 10] [--out results]
 
 Writes ``<out>/optima_<suite>.csv`` with one row per instance: instance, optimum (the reward
 when proven, else empty), best (reward of the best plan), lp_bound (column-generation LP value,
 or the Lagrangian bound when it did not converge; None when a plan collecting every reachable
 target settled the instance before column generation), bound (the valid upper bound returned),
-gap ((bound - best) / bound), seconds, columns, enumerated_routes, proof, status. The small
-suite runs without a time limit; the other suites use ``--time-limit`` seconds per instance.
-Prints a summary table.
+gap ((bound - best) / bound), seconds, root_bound, nodes, cuts, columns, enumerated_routes,
+proof, status. Every suite uses ``--time-limit`` seconds per instance (``--time-limit 0``: no
+limit). Prints a summary table.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import etop  # noqa: E402 - the thread limits must be set before numba loads
 
-FIELDS = ("instance", "optimum", "best", "lp_bound", "bound", "gap", "seconds", "columns",
-          "enumerated_routes", "proof", "status")
+FIELDS = ("instance", "optimum", "best", "lp_bound", "bound", "gap", "seconds", "root_bound",
+          "nodes", "cuts", "columns", "enumerated_routes", "proof", "status")
 
 
 def run_suite(name: str, time_limit: float | None) -> list[dict]:
@@ -48,6 +48,9 @@ def run_suite(name: str, time_limit: float | None) -> list[dict]:
             "bound": result.bound,
             "gap": round(result.gap or 0.0, 6),
             "seconds": round(seconds, 2),
+            "root_bound": stats.get("root_bound"),
+            "nodes": stats.get("nodes"),
+            "cuts": stats.get("cuts"),
             "columns": stats["columns"],
             "enumerated_routes": stats["enumerated_routes"],
             "proof": stats["proof"] or "",
@@ -60,9 +63,10 @@ def run_suite(name: str, time_limit: float | None) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--suites", nargs="+", default=["small", "medium", "large"])
-    parser.add_argument("--time-limit", type=float, default=30.0,
-                        help="seconds per instance for the medium and large suites")
+    parser.add_argument("--suites", nargs="+",
+                        default=["small", "medium", "large", "medium-tight", "large-tight"])
+    parser.add_argument("--time-limit", type=float, default=10.0,
+                        help="seconds per instance (0: no limit)")
     parser.add_argument("--out", type=Path, default=Path("results"))
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -70,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     etop.solve(etop.generate("small", 0, num_targets=8, num_uavs=2), "exact")
     print(" ".join(f"{key:>12}" if key != "instance" else f"{key:<10}" for key in FIELDS))
     for name in args.suites:
-        rows = run_suite(name, None if name == "small" else args.time_limit)
+        rows = run_suite(name, args.time_limit or None)
         with open(args.out / f"optima_{name}.csv", "w", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=FIELDS)
             writer.writeheader()
