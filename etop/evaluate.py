@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from etop.errors import InfeasiblePlanError
+from etop.errors import EtopError, InfeasiblePlanError
 from etop.instance import Instance
-from etop.plan import PlanLike, as_plan
+from etop.plan import Plan, PlanLike, as_plan
 
 #: Violation kinds that make a plan malformed (as opposed to merely over time).
 STRUCTURAL_VIOLATIONS = frozenset({"route_count", "unknown_target", "duplicate_target"})
@@ -124,3 +124,13 @@ def evaluate_strict(instance: Instance, plan: PlanLike) -> Evaluation:
     if evaluation.violations:
         raise InfeasiblePlanError(evaluation.violations[0].message)
     return evaluation
+
+
+def feasible_warm_start(instance: Instance, warm_start: PlanLike) -> Plan:
+    """``warm_start`` as a Plan; raises EtopError ``warm_start: <first violation>`` when the
+    evaluator finds it infeasible (what a method's ``warm_start`` parameter accepts)."""
+    plan = as_plan(warm_start)
+    evaluation = evaluate(instance, plan)
+    if not evaluation.feasible:
+        raise EtopError(f"warm_start: {evaluation.violations[0].message}")
+    return plan

@@ -56,9 +56,6 @@ HEURISTIC_LABELS = 200_000
 CUT_ROUNDS = 8
 CUTS_PER_ROUND = 30
 MAX_CUTS = 150
-#: Separation stops when a round lowers the root bound by no more than this share of the gap
-#: (the cuts stay: even without moving the root bound they often shorten the tree).
-CUT_MIN_PROGRESS = 0.0
 #: Column generation after cut rounds may take this many times the time spent so far (at
 #: least CUT_MIN_SECONDS) before the last round's cuts are removed again.
 CUT_TIME_FACTOR = 1.0
@@ -181,6 +178,13 @@ class NodeResult:
     converged: bool
 
 
+def search_stats() -> dict:
+    """The search's figures for ``Result.stats``, before any search."""
+    return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
+            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0, "branch_class": 0,
+            "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
+
+
 @dataclass(frozen=True)
 class Settings:
     """The tuning knobs a user may change (see :func:`etop.models.route_exact.solve_exact`)."""
@@ -211,10 +215,7 @@ class BranchAndPrice:
             for target in np.flatnonzero(pricer.reachable):
                 self.master.add(c, (int(target),))
         self.add_plan_columns(incumbent.plan)
-        self.stats: dict = {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
-                            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0,
-                            "branch_class": 0, "branch_target": 0, "branch_target_class": 0,
-                            "branch_arc": 0}
+        self.stats = search_stats()
         self.unresolved: list[float] = []  # bounds of nodes a label limit left open
         self.node_bound = math.inf  # the best bound column generation found for its node
         self.root_enumerated = False  # the root's enumeration closed the tree
@@ -224,6 +225,11 @@ class BranchAndPrice:
     def add_plan_columns(self, plan: Plan) -> None:
         for cls, route in self.problem.columns_of(plan):
             self.master.add(cls, route)
+
+    def offer(self, plan: Plan | None) -> None:
+        """Give ``plan`` to the incumbent; a new incumbent's routes join the master."""
+        if self.incumbent.offer(plan):
+            self.add_plan_columns(self.incumbent.plan)
 
     def cutoff(self) -> float:
         """A node whose bound is at most this cannot hold a better plan."""
@@ -402,8 +408,9 @@ class BranchAndPrice:
                 self.stats["cuts"] = len(self.master.triples)
                 result = self.column_generation(root)
                 break
-            gap = max(before.bound - self.incumbent.reward, 1e-9)
-            if before.bound - result.bound <= CUT_MIN_PROGRESS * gap:
+            if result.bound >= before.bound:
+                # No progress: separation stops, the cuts stay (even without moving the
+                # root bound they often shorten the tree).
                 break
         return result
 
@@ -412,14 +419,17 @@ class BranchAndPrice:
         """The set-packing MIP over the elementary columns generated so far."""
         if self.clock.expired():
             return
-        columns = [column for column, elementary in zip(self.master.columns,
+        self.pack([column for column, elementary in zip(self.master.columns,
                                                          self.master.elementary, strict=True)
-                   if elementary]
+                   if elementary])
+
+    def pack(self, columns: list[Column]) -> None:
+        """Offer the plan of a set-packing MIP over ``columns``, run as a heuristic (at most
+        :data:`COLUMN_MIP_SECONDS` or :data:`COLUMN_MIP_NODES`)."""
         _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, columns,
                                      time_limit=self.clock.packing_seconds(),
                                      max_nodes=COLUMN_MIP_NODES)
-        if self.incumbent.offer(self.problem.plan_of(chosen)):
-            self.add_plan_columns(self.incumbent.plan)
+        self.offer(self.problem.plan_of(chosen))
 
     def integral_plan(self, lp: LPSolution) -> Plan | None:
         """The LP optimum as a plan when it is integral (and needs no artificial)."""
@@ -442,7 +452,6 @@ class BranchAndPrice:
         values = self._values(lp)
         cuts = self._cut_view(lp)
         pool: list[Column] = []
-        complete = True
         for c, pricer in enumerate(self.problem.pricers):
             restriction = node.restriction(c, pricer.reachable, pricer.travel)
             complete, routes = pricer.enumerate(values, lp.mu[c], threshold,
@@ -459,8 +468,7 @@ class BranchAndPrice:
         proven, _, chosen = solve_packing(
             self.problem.rewards, self.problem.copies, pool,
             time_limit=None if self.clock.limit is None else max(0.01, self.clock.remaining()))
-        if self.incumbent.offer(self.problem.plan_of(chosen)):
-            self.add_plan_columns(self.incumbent.plan)
+        self.offer(self.problem.plan_of(chosen))
         return proven or None
 
     def pack_best_routes(self, pool: list[Column], values: np.ndarray,
@@ -471,12 +479,7 @@ class BranchAndPrice:
             return
         gains = np.array([values[list(route)].sum() - lp.mu[c] for c, route in pool])
         keep = np.argsort(-gains, kind="mergesort")[: self.settings.max_enumerated_routes]
-        _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies,
-                                     [pool[p] for p in keep],
-                                     time_limit=self.clock.packing_seconds(),
-                                     max_nodes=COLUMN_MIP_NODES)
-        if self.incumbent.offer(self.problem.plan_of(chosen)):
-            self.add_plan_columns(self.incumbent.plan)
+        self.pack([pool[p] for p in keep])
 
     # ---- the tree -------------------------------------------------------------------------
     def run(self, upper_bound: float) -> tuple[str, float]:
@@ -548,8 +551,7 @@ class BranchAndPrice:
             self.clock.phase("column_mip")
         if (is_root and self.polish is not None and result.converged and plan is None
                 and self.rounded(node.bound) >= self.cutoff() and not self.clock.expired()):
-            if self.incumbent.offer(self.polish(self.incumbent.plan)):
-                self.add_plan_columns(self.incumbent.plan)
+            self.offer(self.polish(self.incumbent.plan))
             self.clock.phase("incumbent")
         if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
             return []

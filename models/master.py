@@ -89,12 +89,12 @@ class RouteMaster:
 
     def add_cut(self, triple: tuple[int, int, int]) -> None:
         """Add the subset-row cut on three targets (ids) to every column, present and future."""
-        members = [p for p, (_, route) in enumerate(self.columns)
-                   if cut_coefficient(route, triple)]
-        coefficients = [float(cut_coefficient(self.columns[p][1], triple)) for p in members]
-        self.model.addRow(-INF, 1.0, len(members),
-                          np.array([self._artificials + p for p in members], dtype=np.int32),
-                          np.array(coefficients))
+        coefficients = np.array([cut_coefficient(route, triple) for _, route in self.columns],
+                                dtype=np.float64)
+        members = np.flatnonzero(coefficients)
+        self.model.addRow(-INF, 1.0, members.size,
+                          (self._artificials + members).astype(np.int32),
+                          coefficients[members])
         self.triples.append(triple)
 
     def remove_cuts(self, count: int) -> None:

@@ -28,14 +28,14 @@ solve gets the time that is left.
 from __future__ import annotations
 
 from etop.errors import EtopError
-from etop.evaluate import evaluate
+from etop.evaluate import feasible_warm_start
 from etop.generator import generate
 from etop.instance import Instance
-from etop.plan import Plan, as_plan
+from etop.plan import Plan
 from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
-from .branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
+from .branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings, search_stats
 
 #: Larger instances are refused (the labelling's memory grows with n per label).
 MAX_TARGETS = 1000
@@ -84,16 +84,10 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     clock = Clock(time_limit)
     incumbent = Incumbent(instance, clock)
     if warm_start is not None:
-        start = as_plan(warm_start)  # type: ignore[arg-type]
-        evaluation = evaluate(instance, start)
-        if not evaluation.feasible:
-            raise EtopError(f"warm_start: {evaluation.violations[0].message}")
-        incumbent.offer(start)
+        incumbent.offer(feasible_warm_start(instance, warm_start))  # type: ignore[arg-type]
     reachable_reward = instance.reachable_reward
-    stats: dict = {"bound_source": "reachable_reward", "lp_bound": None, "root_bound": None,
-                   "gap": None, "columns": 0, "enumerated_routes": 0, "proof": None,
-                   "nodes": 0, "cuts": 0, "cg_iterations": 0, "branch_class": 0,
-                   "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
+    stats: dict = {"bound_source": "reachable_reward", "lp_bound": None, "gap": None,
+                   "columns": 0, "proof": None, **search_stats()}
     bound = reachable_reward
 
     def finish(status: str) -> Result:
@@ -109,10 +103,13 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                                 history=incumbent.history, stats=stats,
                                 seconds=clock.elapsed())
 
+    def heuristic_seconds() -> float | None:
+        """The heuristic's share of the time left (None: no limit, its own work budget)."""
+        return (None if time_limit is None
+                else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
+
     if reachable_reward > 0 and incumbent.reward < reachable_reward - 1e-9:
-        share = (None if time_limit is None
-                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
-        incumbent.offer(_heuristic_plan(instance, incumbent_method, seed, share,
+        incumbent.offer(_heuristic_plan(instance, incumbent_method, seed, heuristic_seconds(),
                                         incumbent_iterations))
     clock.phase("incumbent")
     if incumbent.reward >= reachable_reward - 1e-9:
@@ -124,10 +121,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
 
     def polish(plan: Plan) -> Plan | None:
         """The heuristic again, from the incumbent, with a second share of the time."""
-        share = (None if time_limit is None
-                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
         return _heuristic_plan(instance, incumbent_method, 1 if seed is None else seed + 1,
-                               share, incumbent_iterations, warm_start=plan)
+                               heuristic_seconds(), incumbent_iterations, warm_start=plan)
 
     search = BranchAndPrice(problem, incumbent, clock, settings, polish)
     outcome, tree_bound = search.run(reachable_reward)

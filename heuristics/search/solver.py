@@ -18,11 +18,9 @@ import time
 
 import numpy as np
 
-from etop.errors import EtopError
-from etop.evaluate import evaluate
+from etop.evaluate import feasible_warm_start
 from etop.generator import generate
 from etop.instance import Instance
-from etop.plan import as_plan
 from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
 
@@ -59,11 +57,7 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
     rng = np.random.default_rng(seed)
     data = SearchData.from_instance(instance)
     if warm_start is not None:
-        plan = as_plan(warm_start)
-        evaluation = evaluate(instance, plan)
-        if not evaluation.feasible:
-            raise EtopError(f"warm_start: {evaluation.violations[0].message}")
-        initial = SearchState.from_routes(data, plan)
+        initial = SearchState.from_routes(data, feasible_warm_start(instance, warm_start))
     else:
         initial = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
         # in chunks, so that a short limit on a large instance stops the construction too
