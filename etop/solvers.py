@@ -225,15 +225,21 @@ class Solver:
                                  optional=self.defaults[name] is None)
                 for name, spec in self.params.items()}
 
+    def prepare(self) -> None:
+        """Run ``warm_up`` if this process has not yet (a method that calls another through
+        the registry calls this first, so that the other's compilation stays outside its own
+        clock)."""
+        if self.warm_up is not None and self.warm_up not in _warmed_up:
+            self.warm_up()
+            _warmed_up.add(self.warm_up)
+
     def __call__(self, instance: Instance, *, seed: int | None = None,
                  time_limit: float | None = None, **params: Any) -> Result:
         check_time_limit(time_limit)
         check_seed(seed)
         values = self.validate(params)
         self.check_available()
-        if self.warm_up is not None and self.warm_up not in _warmed_up:
-            self.warm_up()
-            _warmed_up.add(self.warm_up)
+        self.prepare()
         start = time.perf_counter()
         try:
             result = self.function(instance, seed=seed, time_limit=time_limit, **values)

@@ -81,6 +81,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         raise EtopError(f"exact handles at most {MAX_TARGETS} targets (this instance has "
                         f"{instance.n}): beyond that not even the root LP is in reach; use a "
                         "heuristic")
+    if incumbent_method not in ("", "none"):
+        get_solver(incumbent_method).prepare()  # its compilation is not this run's time
     clock = Clock(time_limit)
     incumbent = Incumbent(instance, clock)
     if warm_start is not None:

@@ -301,3 +301,22 @@ def test_same_input_same_plan() -> None:
     runs = [etop.solve(instance, "exact") for _ in range(2)]
     assert runs[0].routes == runs[1].routes and runs[0].reward == runs[1].reward
     assert list(itertools.chain(*runs[0].routes))
+
+
+def test_the_incumbent_heuristics_warm_up_is_not_the_exact_solvers_time() -> None:
+    # A heuristic asked through the registry compiles (warms up) once per process; that
+    # must happen before the exact solver's clock starts, not inside its limit.
+    from etop.solvers import Solver
+
+    def slow_warm_up() -> None:
+        time.sleep(2.0)
+
+    def empty_plan(instance: Instance, *, seed=None, time_limit=None) -> etop.Result:
+        return etop.Result.from_plan(instance, "slow-start", None, "feasible")
+
+    etop.register("slow-start", Solver("slow-start", empty_plan, warm_up=slow_warm_up))
+    instance = _small("small-05")
+    etop.solve(instance, "exact", incumbent_method="none")  # the exact kernels compiled
+    result = etop.solve(instance, "exact", time_limit=1.0, incumbent_method="slow-start")
+    _check(instance, result)
+    assert result.seconds <= 1.0 + 1.0
