@@ -70,13 +70,17 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
 
 
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
-                  time_limit: float | None = None,
-                  max_nodes: int | None = None) -> tuple[bool, float, list[Column]]:
+                  time_limit: float | None = None, max_nodes: int | None = None,
+                  presolve: bool = True) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
     ``time_limit`` (seconds) covers building the model too; ``max_nodes`` caps HiGHS'
     branch-and-bound nodes (a limit that, unlike the clock, keeps the answer deterministic).
+    ``presolve=False`` switches HiGHS presolve off: it does not look at the clock (on 1 438
+    long routes of Chao's p4.2.t it took 1.03 s of a 0.5 s limit and found no plan; without
+    it the limit holds and the plan is worth 693), so a heuristic under a short limit wants
+    it off; a proof usually wants it on (medium-tight-04's enumeration MIP, for one).
     Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
@@ -95,6 +99,8 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
                   index.size, starts, index, np.ones(index.size))
     model.changeColsIntegrality(len(columns), np.arange(len(columns), dtype=np.int32),
                                 np.full(len(columns), highspy.HighsVarType.kInteger))
+    if not presolve:
+        model.setOptionValue("presolve", "off")
     if len(columns) > LARGE_POOL:
         # HiGHS presolve on a huge pool can run far past the time limit without checking it,
         # and so can the presolve of the sub-MIPs its RINS, RENS and root reduced-cost

@@ -72,7 +72,8 @@ class RoutePool:
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
         _, value, chosen = solve_packing(data.reward[1 : data.num_targets + 1], copies,
-                                         self.columns(), time_limit=seconds)
+                                         self.columns(), time_limit=seconds,
+                                         presolve=False)
         if value <= best.reward + kernels.EPSILON:
             return None
         free = [list(np.flatnonzero(data.uav_class == c)) for c in range(copies.size)]
