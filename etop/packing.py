@@ -71,7 +71,8 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
 
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
                   time_limit: float | None = None, max_nodes: int | None = None,
-                  presolve: bool = True) -> tuple[bool, float, list[Column]]:
+                  presolve: bool = True,
+                  incumbent: Sequence[int] = ()) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
@@ -81,6 +82,9 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     long routes of Chao's p4.2.t it took 1.03 s of a 0.5 s limit and found no plan; without
     it the limit holds and the plan is worth 693), so a heuristic under a short limit wants
     it off; a proof usually wants it on (medium-tight-04's enumeration MIP, for one).
+    ``incumbent``: indices of columns that form a packing, handed to HiGHS as its first
+    solution, so that a short limit still returns a plan at least that good (without it a
+    0.2 s limit on 2 000 routes of medium-01 returned plans worth 22-57 of 351).
     Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
@@ -116,6 +120,10 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
         # Building a large pool's model takes a noticeable share of the limit.
         left = float(time_limit) - (time.perf_counter() - start)
         model.setOptionValue("time_limit", max(0.01, left))
+    if len(incumbent):
+        first = np.zeros(len(columns))
+        first[np.asarray(incumbent, dtype=np.int64)] = 1.0
+        model.setSolution(len(columns), np.arange(len(columns), dtype=np.int32), first)
     model.run()
     status = model.getModelStatus()
     values = np.asarray(model.getSolution().col_value, dtype=np.float64)

@@ -159,6 +159,32 @@ def test_recombination_packs_at_least_the_incumbent():
     _check_consistent(data, packed)
 
 
+def test_recombination_under_a_tiny_limit_keeps_the_incumbent():
+    """HiGHS starts from the incumbent's routes: a limit too short to search returns a plan
+    at least as good, never a worse packing."""
+    instance = etop.suite_instance("medium-01")
+    data = SearchData.from_instance(instance)
+    rng = np.random.default_rng(0)
+    pool = RoutePool(data)
+    best = None
+    for _ in range(200):
+        state = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
+        operators.ratio_insertion(data, state, rng)
+        operators.random_removal(data, state, rng)
+        pool.collect(state)
+        if best is None or state.better_than(best):
+            best = state
+    columns, incumbent = pool.columns(best)
+    assert len(incumbent) == int((best.lengths > 0).sum())
+    copies = np.bincount(data.uav_class)
+    rewards = data.reward[1 : data.num_targets + 1]
+    _, value, chosen = etop.packing.solve_packing(rewards, copies, columns, time_limit=1e-3,
+                                                  presolve=False, incumbent=incumbent)
+    assert value >= best.reward
+    served = [t for _, route in chosen for t in route]
+    assert len(served) == len(set(served))
+
+
 def test_a_researcher_recombines_the_parts_from_python():
     calls = []
 

@@ -5,11 +5,13 @@ kept; at most POOL_LIMIT entries). At a few points of the run a set-packing MIP 
 (:func:`etop.packing.solve_packing`, HiGHS) picks at most ``m_c`` routes of each class with
 every target at most once and the most reward; a route found for one class is offered to
 every class fast enough to fly it within T_max. The incumbent's routes are always added
-first, so the packed plan is never worse than the incumbent (up to the MIP's time limit).
+first and handed to HiGHS as its first solution, so the packed plan is never worse than the
+incumbent, whatever the MIP's time limit.
 """
 
 from __future__ import annotations
 
+from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -56,14 +58,24 @@ class RoutePool:
     def due(self, progress: float) -> bool:
         return self.done < len(self.at) and progress >= self.at[self.done]
 
-    def columns(self) -> list[tuple[int, tuple[int, ...]]]:
-        """(class, route) for every pooled route and every class that can fly it."""
-        speeds = self.data.class_speeds
-        columns = []
-        for flown, service, route in self.routes.values():
-            for c in np.flatnonzero(flown / speeds + service <= self.data.limit):
+    def columns(self, state: SearchState) -> tuple[list[tuple[int, tuple[int, ...]]],
+                                                   list[int]]:
+        """(class, route) for every pooled route and every class that can fly it, and the
+        indices of the columns that make up ``state`` (whose routes must be pooled)."""
+        data = self.data
+        used: dict[tuple[bytes, int], int] = defaultdict(int)
+        for k in np.flatnonzero(state.lengths):
+            used[np.sort(state.routes[k, : state.lengths[k]]).tobytes(),
+                 int(data.uav_class[k])] += 1
+        columns, start = [], []
+        for key, (flown, service, route) in self.routes.items():
+            for c in np.flatnonzero(flown / data.class_speeds + service <= data.limit):
+                # the pooled order is never longer than the state's, so its class flies it
+                if used.get((key, int(c)), 0) > 0:
+                    used[key, int(c)] -= 1
+                    start.append(len(columns))
                 columns.append((int(c), route))
-        return columns
+        return columns, start
 
     def recombine(self, best: SearchState, seconds: float | None) -> SearchState | None:
         """The packed plan if it beats ``best`` (MIP limited to ``seconds``), else None."""
@@ -71,9 +83,10 @@ class RoutePool:
         self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
+        columns, start = self.columns(best)
         _, value, chosen = solve_packing(data.reward[1 : data.num_targets + 1], copies,
-                                         self.columns(), time_limit=seconds,
-                                         presolve=False)
+                                         columns, time_limit=seconds, presolve=False,
+                                         incumbent=start)
         if value <= best.reward + kernels.EPSILON:
             return None
         free = [list(np.flatnonzero(data.uav_class == c)) for c in range(copies.size)]
