@@ -9,8 +9,9 @@ Every (suite instance, method, time limit, seed) runs once through ``etop.run_ba
 rerun resumes; records in ``<out>/runs.jsonl``), one run per process at a time unless
 ``--jobs`` says otherwise: runs in parallel share the machine's cores and memory bandwidth.
 
-The reference of an instance is its best upper bound: the exact solver's, read from
-``results/bounds.csv`` (proven optimum or bound; the exact runs of the committed benchmark);
+The reference of an instance is its best upper bound: the exact solver's, the least of
+those in ``results/bounds.csv`` (the exact runs of the committed benchmark) and
+``results/optima_<suite>.csv`` (``benchmarks/exact_optima.py``), proven when either proves it;
 for a Chao instance the best-known value of Kim, Li & Lim (2013) (``best known``); else the
 best reward any run here reached (``best found``; then a gap says how far a method is from the
 others, not from the optimum). ``--sample N`` keeps every N-th instance of each suite.
@@ -37,12 +38,24 @@ FIELDS = ("suite", "method", "time_limit", "instances", "runs", "mean_gap", "max
 
 
 def reference_bounds(path: Path) -> dict[str, tuple[float, bool]]:
-    """Instance -> (upper bound, proven) from a committed bounds table."""
-    if not path.is_file():
-        return {}
-    with path.open(newline="") as file:
-        return {row["instance"]: (float(row["ub"]), row["proven"] == "True")
-                for row in csv.DictReader(file)}
+    """Instance -> (upper bound, proven): the least bound of a committed bounds table and of
+    the ``optima_*.csv`` tables beside it."""
+    found: dict[str, tuple[float, bool]] = {}
+
+    def keep(instance: str, bound: float, proven: bool) -> None:
+        known = found.get(instance)
+        found[instance] = (bound, proven) if known is None else (
+            min(known[0], bound), known[1] or proven)
+
+    if path.is_file():
+        with path.open(newline="") as file:
+            for row in csv.DictReader(file):
+                keep(row["instance"], float(row["ub"]), row["proven"] == "True")
+    for table in sorted(path.parent.glob("optima_*.csv")):
+        with table.open(newline="") as file:
+            for row in csv.DictReader(file):
+                keep(row["instance"], float(row["bound"]), row["status"] == "optimal")
+    return found
 
 
 def _reference(instance: str, bounds: dict[str, tuple[float, bool]],
