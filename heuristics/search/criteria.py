@@ -19,9 +19,13 @@ import numpy as np
 
 from .state import SearchState
 
-#: Record-to-record threshold at the start of a run, a share of the best reward: on the tight
-#: suites at 2 s, 0.05 gave lower mean gaps than 0.02, 0.03 or 0.1 (development runs).
-START_THRESHOLD = 0.05
+#: Record-to-record threshold at the start of a run, in mean rewards of a visited target of
+#: the best plan (so it is worth about that many targets, whatever the instance's size). A
+#: share of the best reward (0.05, the earlier rule) let runs with few iterations per target
+#: drift: development runs at 5 s, 2 seeds, xl-tight-00/01 mean 1329 -> 1355 and
+#: xxl-tight-00/01 4206 -> 4470 with 3.5 targets, while the tight suites at 2 s stayed level
+#: (large-tight 0.50 -> 0.49 %, medium-tight 0.32 -> 0.25 % mean gap).
+START_THRESHOLD = 3.5
 
 
 class AcceptanceCriterion(Protocol):
@@ -38,8 +42,8 @@ class StoppingCriterion(Protocol):
 @dataclass(frozen=True)
 class RecordToRecord:
     """Accept a candidate better than the current state, or one whose reward is within a
-    threshold of the best: ``start_threshold`` (a share of the best reward) falling linearly
-    to 0 as the budget runs out."""
+    threshold of the best: ``start_threshold`` times the best plan's mean reward per visited
+    target, falling linearly to 0 as the budget runs out."""
 
     start_threshold: float = START_THRESHOLD
 
@@ -47,7 +51,8 @@ class RecordToRecord:
                  progress: float, rng: np.random.Generator) -> bool:
         if candidate.better_than(current):
             return True
-        threshold = self.start_threshold * (1.0 - progress) * best.reward
+        visited = max(1, int(best.lengths.sum()))
+        threshold = self.start_threshold * (1.0 - progress) * best.reward / visited
         return candidate.reward >= best.reward - threshold
 
 

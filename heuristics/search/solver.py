@@ -103,9 +103,9 @@ SOLVER = Solver(
         "iterations": Param(int, low=0,
                             help=f"iteration limit (none: {DEFAULT_ITERATIONS} without a "
                             "time limit, else none)"),
-        "start_threshold": Param(float, low=0.0, high=1.0,
-                                 help="record-to-record threshold at the start, a share of "
-                                 "the best reward"),
+        "start_threshold": Param(float, low=0.0,
+                                 help="record-to-record threshold at the start, in mean "
+                                 "rewards of a visited target of the best plan"),
         "restart_after": Param(int, low=1,
                                help="iterations without a new best before going back to it"),
         "recombine": Param(bool, help="pack the best plan from the routes seen, at 25, "
