@@ -36,6 +36,10 @@ class RoutePool:
     at: Sequence[float] = (0.25, 0.5, 0.75, 0.9)
     routes: dict[bytes, tuple[float, float, tuple[int, ...]]] = field(default_factory=dict)
     done: int = 0
+    #: Share of its limit the next MIP gets: halved after a MIP that ran out of time and
+    #: found nothing better (later pools are larger still; on xl and xxl instances such MIPs
+    #: took 4 x 10 % of a 5 s run and never found a better plan).
+    share: float = 1.0
 
     def collect(self, state: SearchState, *, always: bool = False) -> None:
         """Add the routes of ``state`` (a feasible plan) to the pool; once the pool is full,
@@ -78,16 +82,20 @@ class RoutePool:
         return columns, start
 
     def recombine(self, best: SearchState, seconds: float | None) -> SearchState | None:
-        """The packed plan if it beats ``best`` (MIP limited to ``seconds``), else None."""
+        """The packed plan if it beats ``best`` (MIP limited to ``share * seconds``), else
+        None."""
         self.done += 1
         self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
         columns, start = self.columns(best)
-        _, value, chosen = solve_packing(data.reward[1 : data.num_targets + 1], copies,
-                                         columns, time_limit=seconds, presolve=False,
-                                         incumbent=start)
+        proven, value, chosen = solve_packing(
+            data.reward[1 : data.num_targets + 1], copies, columns,
+            time_limit=None if seconds is None else self.share * seconds, presolve=False,
+            incumbent=start)
         if value <= best.reward + kernels.EPSILON:
+            if not proven:
+                self.share /= 2
             return None
         free = [list(np.flatnonzero(data.uav_class == c)) for c in range(copies.size)]
         routes: list[list[int]] = [[] for _ in range(data.num_uavs)]
