@@ -54,7 +54,8 @@ def reference_bounds(path: Path) -> dict[str, tuple[float, bool]]:
     for table in sorted(path.parent.glob("optima_*.csv")):
         with table.open(newline="") as file:
             for row in csv.DictReader(file):
-                keep(row["instance"], float(row["bound"]), row["status"] == "optimal")
+                if row["bound"]:  # empty when a run found no bound
+                    keep(row["instance"], float(row["bound"]), row["status"] == "optimal")
     return found
 
 

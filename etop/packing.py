@@ -69,10 +69,23 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
     return model
 
 
+def _check_packing(columns: Sequence[Column], copies: Sequence[int]) -> None:
+    """ValueError unless ``columns`` serve no target twice and use at most ``copies[c]``
+    routes of class c."""
+    if not columns:
+        return
+    served = [t for _, route in columns for t in route]
+    if len(served) != len(set(served)):
+        raise ValueError("incumbent columns serve a target twice")
+    used = np.bincount([c for c, _ in columns], minlength=len(copies))
+    if used.size > len(copies) or np.any(used > np.asarray(copies)):
+        raise ValueError("incumbent columns use more routes of a class than it has UAVs")
+
+
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
                   time_limit: float | None = None, max_nodes: int | None = None,
                   presolve: bool = True,
-                  incumbent: Sequence[int] = ()) -> tuple[bool, float, list[Column]]:
+                  incumbent: Sequence[Column] = ()) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
@@ -82,14 +95,21 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     long routes of Chao's p4.2.t it took 1.03 s of a 0.5 s limit and found no plan; without
     it the limit holds and the plan is worth 693), so a heuristic under a short limit wants
     it off; a proof usually wants it on (medium-tight-04's enumeration MIP, for one).
-    ``incumbent``: indices of columns that form a packing, handed to HiGHS as its first
-    solution, so that a short limit still returns a plan at least that good (without it a
-    0.2 s limit on 2 000 routes of medium-01 returned plans worth 22-57 of 351).
+    ``incumbent``: columns that form a packing (a plan's routes, at most ``copies[c]`` of
+    class c, no target twice; ValueError otherwise). They join ``columns`` (once) and are
+    handed to HiGHS as its first solution, so that a short limit still returns a plan at
+    least that good (without it a 0.2 s limit on 2 000 routes of medium-01 returned plans
+    worth 22-57 of 351).
     Returns ``(proven, value, chosen columns)``: ``proven`` when HiGHS closed the gap (gap 0),
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
     start = time.perf_counter()
     n = int(rewards.size)
+    incumbent = [(int(c), tuple(route)) for c, route in incumbent]
+    _check_packing(incumbent, copies)
+    if incumbent:
+        own = set(incumbent)
+        columns = [*incumbent, *(column for column in columns if column not in own)]
     if not columns:
         return True, 0.0, []
     model = packing_model(n, copies)
@@ -120,9 +140,9 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
         # Building a large pool's model takes a noticeable share of the limit.
         left = float(time_limit) - (time.perf_counter() - start)
         model.setOptionValue("time_limit", max(0.01, left))
-    if len(incumbent):
+    if incumbent:
         first = np.zeros(len(columns))
-        first[np.asarray(incumbent, dtype=np.int64)] = 1.0
+        first[: len(incumbent)] = 1.0
         model.setSolution(len(columns), np.arange(len(columns), dtype=np.int32), first)
     model.run()
     status = model.getModelStatus()

@@ -426,11 +426,11 @@ class BranchAndPrice:
     def pack(self, columns: list[Column]) -> None:
         """Offer the plan of a set-packing MIP over ``columns``, run as a heuristic (at most
         :data:`COLUMN_MIP_SECONDS` or :data:`COLUMN_MIP_NODES`), started from the
-        incumbent's routes (HiGHS' neighbourhood heuristics search around them)."""
-        own = self.problem.columns_of(self.incumbent.plan)
-        _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies,
-                                     [*own, *columns], time_limit=self.clock.packing_seconds(),
-                                     max_nodes=COLUMN_MIP_NODES, incumbent=range(len(own)))
+        incumbent's routes."""
+        _, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, columns,
+                                     time_limit=self.clock.packing_seconds(),
+                                     max_nodes=COLUMN_MIP_NODES,
+                                     incumbent=self.problem.columns_of(self.incumbent.plan))
         self.offer(self.problem.plan_of(chosen))
 
     def integral_plan(self, lp: LPSolution) -> Plan | None:

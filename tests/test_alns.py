@@ -10,7 +10,8 @@ import pytest
 from oracle import solved_tiny_instances
 
 import etop
-from etop.heuristics.search import ALNS, SearchData, SearchState, criteria, operators
+import etop.packing
+from etop.heuristics.search import ALNS, SearchData, SearchState, criteria, operators, recombine
 from etop.heuristics.search.recombine import RoutePool
 
 
@@ -159,10 +160,8 @@ def test_recombination_packs_at_least_the_incumbent():
     _check_consistent(data, packed)
 
 
-def test_recombination_under_a_tiny_limit_keeps_the_incumbent():
-    """HiGHS starts from the incumbent's routes: a limit too short to search returns a plan
-    at least as good, never a worse packing."""
-    instance = etop.suite_instance("medium-01")
+def _medium_pool(instance):
+    """A pool of 200 perturbed insertion plans of ``instance`` and the best of them."""
     data = SearchData.from_instance(instance)
     rng = np.random.default_rng(0)
     pool = RoutePool(data)
@@ -174,15 +173,35 @@ def test_recombination_under_a_tiny_limit_keeps_the_incumbent():
         pool.collect(state)
         if best is None or state.better_than(best):
             best = state
-    columns, incumbent = pool.columns(best)
-    assert len(incumbent) == int((best.lengths > 0).sum())
+    return data, pool, best
+
+
+def test_packing_under_a_tiny_limit_keeps_the_incumbent():
+    """HiGHS starts from the incumbent's routes: a limit too short to search returns a plan
+    at least as good, never a worse packing."""
+    instance = etop.suite_instance("medium-01")
+    data, pool, best = _medium_pool(instance)
+    own = [(int(data.uav_class[k]), tuple(best.routes[k, :length]))
+           for k, length in enumerate(best.lengths) if length]
     copies = np.bincount(data.uav_class)
     rewards = data.reward[1 : data.num_targets + 1]
-    _, value, chosen = etop.packing.solve_packing(rewards, copies, columns, time_limit=1e-3,
-                                                  presolve=False, incumbent=incumbent)
+    _, value, chosen = etop.packing.solve_packing(rewards, copies, pool.columns(),
+                                                  time_limit=1e-3, presolve=False,
+                                                  incumbent=own)
     assert value >= best.reward
     served = [t for _, route in chosen for t in route]
     assert len(served) == len(set(served))
+    with pytest.raises(ValueError, match="twice"):
+        etop.packing.solve_packing(rewards, copies, pool.columns(), incumbent=own + own[:1])
+
+
+def test_a_fruitless_recombination_that_ran_out_of_time_halves_the_next_limit(monkeypatch):
+    instance = etop.suite_instance("medium-01")
+    _, pool, best = _medium_pool(instance)
+    outcomes = iter([(False, 0.0, []), (True, 0.0, [])])
+    monkeypatch.setattr(recombine, "solve_packing", lambda *args, **kwargs: next(outcomes))
+    assert pool.recombine(best, 1.0) is None and pool.share == 0.5
+    assert pool.recombine(best, 1.0) is None and pool.share == 0.5  # proven: no better plan
 
 
 def test_a_researcher_recombines_the_parts_from_python():

@@ -22,9 +22,9 @@ from .state import SearchState
 #: Record-to-record threshold at the start of a run, in mean rewards of a visited target of
 #: the best plan (so it is worth about that many targets, whatever the instance's size). A
 #: share of the best reward (0.05, the earlier rule) let runs with few iterations per target
-#: drift: development runs at 5 s, 2 seeds, xl-tight-00/01 mean 1329 -> 1355 and
-#: xxl-tight-00/01 4206 -> 4470 with 3.5 targets, while the tight suites at 2 s stayed level
-#: (large-tight 0.50 -> 0.49 %, medium-tight 0.32 -> 0.25 % mean gap).
+#: drift. Development runs at 5 s, mean reward: xl-tight-00/01 (2 seeds) 1329 -> 1355,
+#: xxl-tight-00/01 (1 seed) 4206 -> 4470; mean gap at 2 s: large-tight (3 seeds) 0.50 ->
+#: 0.49 %, medium-tight (2 seeds) 0.32 -> 0.25 %.
 START_THRESHOLD = 3.5
 
 

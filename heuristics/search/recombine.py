@@ -4,20 +4,19 @@ Every candidate's routes enter a pool (one entry per target set, the shortest or
 kept; at most POOL_LIMIT entries). At a few points of the run a set-packing MIP over the pool
 (:func:`etop.packing.solve_packing`, HiGHS) picks at most ``m_c`` routes of each class with
 every target at most once and the most reward; a route found for one class is offered to
-every class fast enough to fly it within T_max. The incumbent's routes are always added
-first and handed to HiGHS as its first solution, so the packed plan is never worse than the
-incumbent, whatever the MIP's time limit.
+every class fast enough to fly it within T_max. The incumbent's routes (as its UAVs fly
+them) are added first and handed to HiGHS as its first solution, so the MIP never ends below
+the incumbent, whatever its time limit.
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from etop.packing import solve_packing
+from etop.packing import Column, solve_packing
 
 from . import kernels
 from .state import SearchData, SearchState
@@ -36,9 +35,10 @@ class RoutePool:
     at: Sequence[float] = (0.25, 0.5, 0.75, 0.9)
     routes: dict[bytes, tuple[float, float, tuple[int, ...]]] = field(default_factory=dict)
     done: int = 0
-    #: Share of its limit the next MIP gets: halved after a MIP that ran out of time and
-    #: found nothing better (later pools are larger still; on xl and xxl instances such MIPs
-    #: took 4 x 10 % of a 5 s run and never found a better plan).
+    #: Share of its limit the next MIP of this run gets: halved after a MIP that ran out of
+    #: time and found nothing better, never raised again (later pools are larger still; on
+    #: xl and xxl instances such MIPs took 4 x 10 % of a 5 s run and never found a better
+    #: plan).
     share: float = 1.0
 
     def collect(self, state: SearchState, *, always: bool = False) -> None:
@@ -62,24 +62,14 @@ class RoutePool:
     def due(self, progress: float) -> bool:
         return self.done < len(self.at) and progress >= self.at[self.done]
 
-    def columns(self, state: SearchState) -> tuple[list[tuple[int, tuple[int, ...]]],
-                                                   list[int]]:
-        """(class, route) for every pooled route and every class that can fly it, and the
-        indices of the columns that make up ``state`` (whose routes must be pooled)."""
-        data = self.data
-        used: dict[tuple[bytes, int], int] = defaultdict(int)
-        for k in np.flatnonzero(state.lengths):
-            used[np.sort(state.routes[k, : state.lengths[k]]).tobytes(),
-                 int(data.uav_class[k])] += 1
-        columns, start = [], []
-        for key, (flown, service, route) in self.routes.items():
-            for c in np.flatnonzero(flown / data.class_speeds + service <= data.limit):
-                # the pooled order is never longer than the state's, so its class flies it
-                if used.get((key, int(c)), 0) > 0:
-                    used[key, int(c)] -= 1
-                    start.append(len(columns))
+    def columns(self) -> list[Column]:
+        """(class, route) for every pooled route and every class that can fly it."""
+        speeds = self.data.class_speeds
+        columns = []
+        for flown, service, route in self.routes.values():
+            for c in np.flatnonzero(flown / speeds + service <= self.data.limit):
                 columns.append((int(c), route))
-        return columns, start
+        return columns
 
     def recombine(self, best: SearchState, seconds: float | None) -> SearchState | None:
         """The packed plan if it beats ``best`` (MIP limited to ``share * seconds``), else
@@ -88,11 +78,12 @@ class RoutePool:
         self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
-        columns, start = self.columns(best)
+        own = [(int(data.uav_class[k]), tuple(int(t) for t in best.routes[k, :length]))
+               for k, length in enumerate(best.lengths) if length]
         proven, value, chosen = solve_packing(
-            data.reward[1 : data.num_targets + 1], copies, columns,
+            data.reward[1 : data.num_targets + 1], copies, self.columns(),
             time_limit=None if seconds is None else self.share * seconds, presolve=False,
-            incumbent=start)
+            incumbent=own)
         if value <= best.reward + kernels.EPSILON:
             if not proven:
                 self.share /= 2
