@@ -142,17 +142,27 @@ def test_a_warm_start_is_never_lost():
     assert result.reward >= warm.reward
 
 
-def test_recombination_packs_at_least_the_incumbent():
-    data = SearchData.from_instance(INSTANCE)
+def _pooled(instance, count, repair, destroy=None):
+    """(data, pool, best): ``count`` plans built by ``repair`` from empty routes (then
+    ``destroy``, if given) pooled, and the best of them."""
+    data = SearchData.from_instance(instance)
     rng = np.random.default_rng(0)
     pool = RoutePool(data)
     best = None
-    for _ in range(20):
-        state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
-        operators.reward_insertion(data, state, rng)
+    for _ in range(count):
+        state = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
+        repair(data, state, rng)
+        if destroy is not None:
+            destroy(data, state, rng)
         pool.collect(state)
         if best is None or state.better_than(best):
             best = state
+    return data, pool, best
+
+
+def test_recombination_packs_at_least_the_incumbent():
+    data, pool, best = _pooled(INSTANCE, 20, operators.reward_insertion)
+    rng = np.random.default_rng(1)
     worse = best.copy()
     operators.random_removal(data, worse, rng)
     packed = pool.recombine(worse, 10.0)
@@ -160,27 +170,12 @@ def test_recombination_packs_at_least_the_incumbent():
     _check_consistent(data, packed)
 
 
-def _medium_pool(instance):
-    """A pool of 200 perturbed insertion plans of ``instance`` and the best of them."""
-    data = SearchData.from_instance(instance)
-    rng = np.random.default_rng(0)
-    pool = RoutePool(data)
-    best = None
-    for _ in range(200):
-        state = SearchState.from_routes(data, [[] for _ in range(instance.num_uavs)])
-        operators.ratio_insertion(data, state, rng)
-        operators.random_removal(data, state, rng)
-        pool.collect(state)
-        if best is None or state.better_than(best):
-            best = state
-    return data, pool, best
-
-
 def test_packing_under_a_tiny_limit_keeps_the_incumbent():
     """HiGHS starts from the incumbent's routes: a limit too short to search returns a plan
     at least as good, never a worse packing."""
     instance = etop.suite_instance("medium-01")
-    data, pool, best = _medium_pool(instance)
+    data, pool, best = _pooled(instance, 200, operators.ratio_insertion,
+                               operators.random_removal)
     own = [(int(data.uav_class[k]), tuple(best.routes[k, :length]))
            for k, length in enumerate(best.lengths) if length]
     copies = np.bincount(data.uav_class)
@@ -197,7 +192,8 @@ def test_packing_under_a_tiny_limit_keeps_the_incumbent():
 
 def test_a_fruitless_recombination_that_ran_out_of_time_halves_the_next_limit(monkeypatch):
     instance = etop.suite_instance("medium-01")
-    _, pool, best = _medium_pool(instance)
+    _, pool, best = _pooled(instance, 200, operators.ratio_insertion,
+                            operators.random_removal)
     outcomes = iter([(False, 0.0, []), (True, 0.0, [])])
     monkeypatch.setattr(recombine, "solve_packing", lambda *args, **kwargs: next(outcomes))
     assert pool.recombine(best, 1.0) is None and pool.share == 0.5
