@@ -78,8 +78,8 @@ class RoutePool:
         self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
-        own = [(int(data.uav_class[k]), tuple(int(t) for t in best.routes[k, :length]))
-               for k, length in enumerate(best.lengths) if length]
+        own = [(int(data.uav_class[k]), route)
+               for k, route in enumerate(best.plan().routes) if route]
         proven, value, chosen = solve_packing(
             data.reward[1 : data.num_targets + 1], copies, self.columns(),
             time_limit=None if seconds is None else self.share * seconds, presolve=False,

@@ -73,10 +73,10 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
         limits.append(MaxRuntime(max(0.0, deadline - time.perf_counter())))
     search = ALNS(DESTROY_OPERATORS, REPAIR_OPERATORS, improve, restart_after=restart_after)
     pool = RoutePool(data) if recombine else None
-    share = None if time_limit is None else RECOMBINE_SHARE * time_limit
+    recombine_seconds = None if time_limit is None else RECOMBINE_SHARE * time_limit
     setup = time.perf_counter() - start
     outcome = search.iterate(data, initial, RecordToRecord(start_threshold),
-                             AnyOf(tuple(limits)), rng, deadline, pool, share)
+                             AnyOf(tuple(limits)), rng, deadline, pool, recombine_seconds)
     history = [[setup + seconds, reward] for seconds, reward in outcome.history]
     clock_stopped = outcome.stopped_by_clock or (
         time_limit is not None and time.perf_counter() >= deadline)
