@@ -17,6 +17,8 @@ from collections.abc import Sequence
 import highspy
 import numpy as np
 
+from etop.plan import Plan
+
 INF = highspy.kHighsInf
 #: Above this many columns presolve and the sub-MIP heuristics are switched off (see
 #: solve_packing).
@@ -67,6 +69,12 @@ def packing_model(n: int, copies: Sequence[int], *, threads: int = 1) -> highspy
     model.addRows(rows, np.full(rows, -INF), upper, 0, np.zeros(rows, dtype=np.int32),
                   np.array([], dtype=np.int32), np.array([], dtype=np.float64))
     return model
+
+
+def plan_columns(plan: Plan, uav_class: np.ndarray) -> list[Column]:
+    """The columns of ``plan``'s non-empty routes: (speed class of the UAV flying it, route);
+    ``uav_class`` by UAV index, as :attr:`etop.instance.Instance.uav_class`."""
+    return [(int(uav_class[k]), tuple(route)) for k, route in enumerate(plan.routes) if route]
 
 
 def _check_packing(columns: Sequence[Column], copies: Sequence[int]) -> None:

@@ -33,7 +33,7 @@ import numpy as np
 
 from etop.evaluate import evaluate
 from etop.instance import Instance
-from etop.packing import solve_packing
+from etop.packing import plan_columns, solve_packing
 from etop.plan import Plan
 
 from .branching import FRACTIONAL, Node, branch
@@ -118,11 +118,9 @@ class Problem:
         self.instance = instance
         self.classes = instance.speed_classes()
         self.copies = [len(uavs) for _, uavs in self.classes]
-        self.class_of = np.empty(instance.num_uavs, dtype=np.int64)
         self.pricers: list[ClassPricer] = []
         limit = instance.build_limit
-        for c, (_, uavs) in enumerate(self.classes):
-            self.class_of[uavs] = c
+        for _, uavs in self.classes:
             travel = instance.leg_times(uavs[0])
             end_leg = travel[: n + 1, n + 1] if instance.end is not None else np.zeros(n + 1)
             reachable = np.concatenate([[False], instance.reachable[uavs[0]]])
@@ -132,8 +130,7 @@ class Problem:
         self.rewards = np.asarray(instance.reward, dtype=np.float64)
 
     def columns_of(self, plan: Plan) -> list[Column]:
-        return [(int(self.class_of[k]), tuple(route)) for k, route in enumerate(plan.routes)
-                if route]
+        return plan_columns(plan, self.instance.uav_class)
 
     def plan_of(self, columns: Sequence[Column]) -> Plan:
         """Routes assigned to the actual UAVs of their class, in class order."""

@@ -176,8 +176,7 @@ def test_packing_under_a_tiny_limit_keeps_the_incumbent():
     instance = etop.suite_instance("medium-01")
     data, pool, best = _pooled(instance, 200, operators.ratio_insertion,
                                operators.random_removal)
-    own = [(int(data.uav_class[k]), tuple(best.routes[k, :length]))
-           for k, length in enumerate(best.lengths) if length]
+    own = etop.packing.plan_columns(best.plan(), data.uav_class)
     copies = np.bincount(data.uav_class)
     rewards = data.reward[1 : data.num_targets + 1]
     _, value, chosen = etop.packing.solve_packing(rewards, copies, pool.columns(),

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from etop.packing import Column, solve_packing
+from etop.packing import Column, plan_columns, solve_packing
 
 from . import kernels
 from .state import SearchData, SearchState
@@ -78,12 +78,10 @@ class RoutePool:
         self.collect(best, always=True)
         data = self.data
         copies = np.bincount(data.uav_class, minlength=data.class_speeds.size)
-        own = [(int(data.uav_class[k]), route)
-               for k, route in enumerate(best.plan().routes) if route]
         proven, value, chosen = solve_packing(
             data.reward[1 : data.num_targets + 1], copies, self.columns(),
             time_limit=None if seconds is None else self.share * seconds, presolve=False,
-            incumbent=own)
+            incumbent=plan_columns(best.plan(), data.uav_class))
         if value <= best.reward + kernels.EPSILON:
             if not proven:
                 self.share /= 2
