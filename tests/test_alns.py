@@ -11,7 +11,15 @@ from oracle import solved_tiny_instances
 
 import etop
 import etop.packing
-from etop.heuristics.search import ALNS, SearchData, SearchState, criteria, operators, recombine
+from etop.heuristics.search import (
+    ALNS,
+    SearchData,
+    SearchState,
+    criteria,
+    operators,
+    recombine,
+    squeeze,
+)
 from etop.heuristics.search.recombine import RoutePool
 
 
@@ -79,6 +87,52 @@ def test_granular_insertion_on_a_large_instance_keeps_the_state_consistent():
         operators.improve(data, state, rng)
         _check_consistent(data, state, large)
 
+
+
+def _squeeze(data: SearchData, state: SearchState, target: int) -> bool:
+    return squeeze.squeeze(data.dist, data.speeds, data.service, data.near, state.routes,
+                           state.lengths, state.times, state.owner, data.end, data.limit,
+                           operators.MAX_SEGMENT, target)
+
+
+def test_a_squeeze_serves_a_target_no_slack_holds_by_moving_another():
+    """Route 0 (1 then 2) is nearly full and target 4, near 2, fits no route's slack; moved
+    after 3 in route 1, target 1 leaves room for 4 after 2."""
+    instance = etop.Instance("squeeze", (0.0, 0.0), np.array([5.0, 9.0, 4.0, 9.3]),
+                             np.array([-2.0, 0.0, -3.0, 0.5]), np.ones(4), np.zeros(4),
+                             np.array([1.0, 1.0]), 9.9)
+    data = SearchData.from_instance(instance)
+    state = SearchState.from_routes(data, [[1, 2], [3]])
+    rng = np.random.default_rng(0)
+    operators.ratio_insertion(data, state, rng)
+    assert state.plan().routes == ((1, 2), (3,))  # nothing fits
+    assert _squeeze(data, state, 4)
+    state.refresh(data)
+    _check_consistent(data, state, instance)
+    assert state.plan().routes == ((2, 4), (3, 1))
+
+
+def test_a_failed_squeeze_leaves_the_plan_as_it_was():
+    data = SearchData.from_instance(INSTANCE)
+    rng = np.random.default_rng(3)
+    outcomes = set()
+    for _ in range(10):
+        state = SearchState.from_routes(data, [[] for _ in range(INSTANCE.num_uavs)])
+        operators.ratio_insertion(data, state, rng)
+        operators.improve(data, state, rng)
+        for target in np.flatnonzero(state.owner == -1):
+            before = state.copy()
+            served = _squeeze(data, state, int(target))
+            outcomes.add(served)
+            state.refresh(data)
+            _check_consistent(data, state)
+            if served:
+                assert state.reward == pytest.approx(before.reward + data.reward[target])
+            else:
+                assert (state.routes == before.routes).all()
+                assert (state.times == before.times).all()
+                assert (state.owner == before.owner).all()
+    assert outcomes == {True, False}
 
 def test_improve_never_loses_reward_and_removes_time_when_it_can():
     data = SearchData.from_instance(INSTANCE)

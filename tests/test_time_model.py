@@ -17,7 +17,7 @@ import pytest
 import etop
 from etop.evaluate import route_time
 from etop.heuristics import aco, decode, greedy, ortools_routing
-from etop.heuristics.search import SearchData, kernels
+from etop.heuristics.search import SearchData, SearchState, kernels
 from etop.models import flow_mip, pricing
 
 
@@ -67,6 +67,35 @@ def test_alns_kernels(instance):
                                       - route_time(instance, k, route[:pos] + route[pos + 1:]),
                                       abs=1e-9)
 
+
+
+def test_alns_exchange_times_are_the_cheapest_route_times_after_the_trade(instance):
+    """kernels.exchange_times (O(1) from its insertion cache) against every place tried with
+    the evaluator, for routes of one target and more."""
+    data = SearchData.from_instance(instance)
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        order = [int(t) for t in rng.permutation(instance.n) + 1]
+        cut = int(rng.integers(1, instance.n))
+        routes = [order[:cut], order[cut:]]
+        a, b = (int(k) for k in rng.choice(instance.num_uavs, 2, replace=False))
+        state = SearchState.from_routes(
+            data, [routes[0] if k == a else routes[1] if k == b else []
+                   for k in range(instance.num_uavs)])
+        cache = kernels.insertion_cache(data.reward.size, instance.num_uavs)
+        p, q = int(rng.integers(len(routes[0]))), int(rng.integers(len(routes[1])))
+        new_a, new_b, place_a, place_b = kernels.exchange_times(
+            data.dist, data.speeds, data.service, state.routes, state.lengths, state.times,
+            data.end, cache, a, p, b, q)
+        for k, route, mine, theirs, got, place in ((a, routes[0], p, routes[1][q], new_a,
+                                                     place_a),
+                                                    (b, routes[1], q, routes[0][p], new_b,
+                                                     place_b)):
+            rest = route[:mine] + route[mine + 1:]
+            times = [route_time(instance, k, rest[:at] + [theirs] + rest[at:])
+                     for at in range(len(rest) + 1)]
+            assert got == pytest.approx(min(times), abs=1e-9)
+            assert times[place] == pytest.approx(min(times), abs=1e-9)
 
 def test_exact_pricing_routes_fit_the_time_limit(instance):
     # The ng-route labelling sums leg and service times its own way; every elementary

@@ -1,7 +1,8 @@
 """etop's adaptive large neighbourhood search, as small pluggable parts.
 
 * :mod:`.state`: :class:`SearchData` (the instance as arrays) and :class:`SearchState` (a plan);
-* :mod:`.kernels`: compiled route primitives (times, insertion, 2-opt, or-opt);
+* :mod:`.kernels`: compiled route primitives (times, insertion, exchange, 2-opt, or-opt);
+* :mod:`.squeeze`: serving a target no slack holds by moving others (penalised descent);
 * :mod:`.operators`: destroy and repair operators and the local search;
 * :mod:`.criteria`: acceptance and stopping criteria;
 * :mod:`.alns`: the driver, :class:`ALNS`;

@@ -220,3 +220,90 @@ def shorten_route(dist, route, length, end, max_segment):
         two_opt(dist, route, length, end)
         if not or_opt(dist, route, length, end, max_segment):
             return  # 2-opt had converged and or-opt changed nothing
+
+
+#: Cheapest places kept per (target, route) by the insertion cache: removing one target
+#: spoils at most two places, so three leave one.
+CACHED_PLACES = 3
+
+
+@numba.njit(cache=True)
+def insertion_cache(vertices, routes):
+    """An empty cache of the cheapest insertions of each vertex into each route: ``(cost,
+    place, ready)`` with ``cost``/``place`` (V, K, CACHED_PLACES) and ``ready`` (V, K) False.
+    A route's entries must be forgotten (``ready[:, k] = False``) when it changes."""
+    return (np.empty((vertices, routes, CACHED_PLACES)),
+            np.empty((vertices, routes, CACHED_PLACES), dtype=np.int64),
+            np.zeros((vertices, routes), dtype=np.bool_))
+
+
+@numba.njit(cache=True)
+def _cheapest_places(dist, speed, service, route, length, end, j, cost, place):
+    """Fill ``cost``/``place`` with the CACHED_PLACES cheapest insertions of ``j`` into
+    ``route[:length]`` (unused entries: inf, -1), cheapest first."""
+    cost[:] = np.inf
+    place[:] = -1
+    for pos in range(length + 1):
+        added = insertion_time(dist, speed, service, route, length, end, j, pos)
+        m = CACHED_PLACES - 1
+        if added >= cost[m]:
+            continue
+        while m > 0 and cost[m - 1] > added:
+            cost[m], place[m] = cost[m - 1], place[m - 1]
+            m -= 1
+        cost[m], place[m] = added, pos
+
+
+@numba.njit(cache=True)
+def insertion_after_removal(dist, speeds, service, routes, lengths, end, cache, k, p, j):
+    """Cheapest insertion of ``j`` into route ``k`` without its target at ``p``: ``(added
+    time, place in the shortened route)``, in O(1) from ``cache`` (filled on demand)."""
+    cost, place, ready = cache
+    route, length, speed = routes[k], lengths[k], speeds[k]
+    if length == 1:
+        return insertion_time(dist, speed, service, route, 0, end, j, 0), 0
+    if not ready[j, k]:
+        _cheapest_places(dist, speed, service, route, length, end, j, cost[j, k],
+                         place[j, k])
+        ready[j, k] = True
+    # the two legs around p become one: the place p of the shortened route
+    before = 0 if p == 0 else route[p - 1]
+    after = route[p + 1] if p + 1 < length else end
+    best = (dist[before, j] + leg(dist, j, after) - leg(dist, before, after)) / speed \
+        + service[j]
+    where = p
+    for m in range(CACHED_PLACES):
+        pos = place[j, k, m]
+        if pos != p and pos != p + 1:  # the places next to the removed target are gone
+            if cost[j, k, m] < best:
+                best, where = cost[j, k, m], pos if pos < p else pos - 1
+            break
+    return best, where
+
+
+@numba.njit(cache=True)
+def exchange_times(dist, speeds, service, routes, lengths, times, end, cache, a, p, b, q):
+    """Route times after the targets at ``routes[a, p]`` and ``routes[b, q]`` trade routes,
+    each at its cheapest place in the other route without its own target (HGS's SWAP*):
+    ``(time of a, time of b, place in a, place in b)``, places as in :func:`insert` after
+    the removal. O(1) with the insertion ``cache``."""
+    i, j = routes[a, p], routes[b, q]
+    add_j, pos_j = insertion_after_removal(dist, speeds, service, routes, lengths, end, cache,
+                                           a, p, j)
+    add_i, pos_i = insertion_after_removal(dist, speeds, service, routes, lengths, end, cache,
+                                           b, q, i)
+    new_a = times[a] - removal_time(dist, speeds[a], service, routes[a], lengths[a], end, p)
+    new_b = times[b] - removal_time(dist, speeds[b], service, routes[b], lengths[b], end, q)
+    return new_a + add_j, new_b + add_i, pos_j, pos_i
+
+
+@numba.njit(cache=True)
+def exchange(routes, lengths, owner, cache, a, p, b, q, pos_a, pos_b):
+    """Apply an exchange of :func:`exchange_times` (route times are the caller's); forgets
+    both routes' cached insertions."""
+    i = remove(routes, lengths, owner, a, p)
+    j = remove(routes, lengths, owner, b, q)
+    insert(routes, lengths, owner, a, pos_a, j)
+    insert(routes, lengths, owner, b, pos_b, i)
+    cache[2][:, a] = False
+    cache[2][:, b] = False

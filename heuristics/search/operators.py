@@ -19,6 +19,7 @@ import numpy as np
 
 from . import kernels
 from .kernels import EPSILON
+from .squeeze import squeeze
 from .state import SearchData, SearchState
 
 #: A destroy operator removes at most this share of the visited targets, and at most
@@ -300,6 +301,52 @@ def _relocate(dist, speeds, service, near, routes, lengths, times, owner, end, l
 
 
 @numba.njit(cache=True)
+def _exchange(dist, speeds, service, near, routes, lengths, times, owner, end, limit,
+              touched, cache):
+    """Let a target and one of its nearest targets in another UAV's route trade routes
+    (each at its cheapest place, :func:`.kernels.exchange_times`) when both routes still fit
+    and the total time falls; first improvement, repeated. Only pairs with a touched route
+    are tried; a move touches both. ``cache``: an empty :func:`.kernels.insertion_cache`.
+    Returns the moves made."""
+    position = np.zeros(owner.size, dtype=np.int64)
+    for k in range(lengths.size):
+        for p in range(lengths[k]):
+            position[routes[k, p]] = p
+    moves = 0
+    improved = True
+    while improved:
+        improved = False
+        for a in range(lengths.size):
+            p = 0
+            while p < lengths[a]:
+                i = routes[a, p]
+                moved = False
+                for g in range(near.shape[1]):
+                    j = near[i, g]
+                    b = owner[j]
+                    if b < 0 or b == a or not (touched[a] or touched[b]):
+                        continue
+                    q = position[j]
+                    new_a, new_b, pos_a, pos_b = kernels.exchange_times(
+                        dist, speeds, service, routes, lengths, times, end, cache, a, p, b, q)
+                    if (new_a <= limit and new_b <= limit
+                            and new_a + new_b < times[a] + times[b] - EPSILON):
+                        kernels.exchange(routes, lengths, owner, cache, a, p, b, q, pos_a,
+                                         pos_b)
+                        for k in (a, b):
+                            for m in range(lengths[k]):
+                                position[routes[k, m]] = m
+                        times[a], times[b] = new_a, new_b
+                        touched[a] = touched[b] = True
+                        moves += 1
+                        moved = improved = True
+                        break
+                if not moved:
+                    p += 1
+    return moves
+
+
+@numba.njit(cache=True)
 def _replace(dist, speeds, service, reward, near, routes, lengths, times, owner, end, limit,
              touched):
     """Let an unvisited target take the place of a visited one of less reward (or of equal
@@ -444,14 +491,39 @@ def reward_insertion(data: SearchData, state: SearchState, rng: np.random.Genera
     fill(data, state, rng, 0.1, 0.3)
 
 
-REPAIR_OPERATORS = (ratio_insertion, cheap_insertion, reward_insertion)
+#: Free targets squeeze_insertion tries to squeeze in per call.
+SQUEEZE_TRIES = 3
+
+
+def squeeze_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
+    """Insert as ratio_insertion does, then squeeze in free targets that fit no route's
+    slack (:func:`.squeeze.squeeze`): up to SQUEEZE_TRIES of those some UAV can reach,
+    more rewarding ones more likely first."""
+    fill(data, state, rng, 1.0, RATIO_NOISE)
+    free = np.flatnonzero(state.owner == -1)
+    alone = (data.dist[0, free] + (data.dist[free, data.end] if data.end >= 0 else 0.0)) \
+        / data.speeds.max() + data.service[free]
+    free = free[alone <= data.limit]
+    if free.size == 0:
+        return
+    order = np.argsort(-data.reward[free] * (1.0 + rng.random(free.size)))
+    for j in free[order[:SQUEEZE_TRIES]]:
+        if state.owner[j] == -1:
+            squeeze(data.dist, data.speeds, data.service, data.near, state.routes,
+                    state.lengths, state.times, state.owner, data.end, data.limit,
+                    MAX_SEGMENT, j)
+    state.refresh(data)
+
+
+REPAIR_OPERATORS = (ratio_insertion, cheap_insertion, reward_insertion, squeeze_insertion)
 
 
 # ---- local search --------------------------------------------------------------------------
 def improve(data: SearchData, state: SearchState, rng: np.random.Generator,
             rounds: int = 3) -> None:
-    """Shorten every route (2-opt, or-opt), move targets between UAVs where that saves time,
-    let unvisited targets replace visited ones of less reward, and insert whatever now fits;
+    """Shorten every route (2-opt, or-opt), move targets between UAVs and let targets of two
+    UAVs trade routes where that saves time, let unvisited targets replace visited ones of
+    less reward, and insert whatever now fits;
     repeated while a round gains reward (at most ``rounds`` rounds). Routes that are not
     ``state.touched`` are taken to be shortened and relocated already; a round touches every
     route whose reward changed."""
@@ -462,6 +534,9 @@ def improve(data: SearchData, state: SearchState, rng: np.random.Generator,
                      state.times, data.end, MAX_SEGMENT, state.touched)
         _relocate(data.dist, data.speeds, data.service, data.near, *arrays, data.end,
                   data.limit, state.touched)
+        _exchange(data.dist, data.speeds, data.service, data.near, *arrays, data.end,
+                  data.limit, state.touched,
+                  kernels.insertion_cache(data.reward.size, state.lengths.size))
         _replace(data.dist, data.speeds, data.service, data.reward, data.near, *arrays,
                  data.end, data.limit, state.touched)
         lengths = state.lengths.copy()

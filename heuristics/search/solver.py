@@ -2,9 +2,11 @@
 
 An adaptive large neighbourhood search (:class:`.alns.ALNS`) over the operators of
 :mod:`.operators`: five destroy operators (random, related/regional, route segment, worst
-reward per time, route exchange between speed classes), three insertion repairs, and a local
-search (2-opt, or-opt, relocation between UAVs, replacing a visited target by an unvisited
-one of more reward) on every candidate, accepted by record-to-record travel. The first state
+reward per time, route exchange between speed classes), three insertion repairs and a fourth
+that also squeezes in targets no slack holds (:mod:`.squeeze`: overrun T_max, then move
+targets until no route does), and a local search (2-opt, or-opt, relocation and exchange
+between UAVs, replacing a visited target by an unvisited one of more reward) on every
+candidate, accepted by record-to-record travel. The first state
 is the best-ratio insertion plan (or ``warm_start``) after the local search.
 
 Stopping: ``time_limit`` (seconds) and/or ``iterations``; without either the search stops
@@ -29,12 +31,14 @@ from .criteria import START_THRESHOLD, AnyOf, MaxIterations, MaxRuntime, RecordT
 from .operators import (
     DESTROY_OPERATORS,
     GRANULAR_ABOVE,
+    MAX_SEGMENT,
     RATIO_NOISE,
     REPAIR_OPERATORS,
     fill,
     improve,
 )
 from .recombine import RoutePool
+from .squeeze import squeeze
 from .state import SearchData, SearchState
 
 #: Iterations of a run given neither a time limit nor an iteration limit.
@@ -88,10 +92,15 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
 
 
 def _warm_up() -> None:
-    """Compile the kernels: a tiny instance with and without an end point, and one just large
-    enough for the granular insertion."""
+    """Compile the kernels: a tiny instance with and without an end point, a squeeze (which
+    20 iterations need not reach), and an instance just large enough for the granular
+    insertion."""
     tiny = generate("small", 0, num_targets=6, num_uavs=2)
     solve_alns(tiny, seed=0, iterations=20)
+    data = SearchData.from_instance(tiny)
+    empty = SearchState.from_routes(data, [[] for _ in range(tiny.num_uavs)])
+    squeeze(data.dist, data.speeds, data.service, data.near, empty.routes, empty.lengths,
+            empty.times, empty.owner, data.end, data.limit, MAX_SEGMENT, 1)
     solve_alns(tiny.replace(end=(1.0, 1.0)), seed=0, iterations=20)
     solve_alns(generate("small", 0, num_targets=GRANULAR_ABOVE + 1, num_uavs=2), seed=0,
                iterations=2, recombine=False)
