@@ -31,6 +31,8 @@ MAX_SEGMENT = 3
 #: Above this many targets insertion looks only at granular places (next to a target's
 #: nearest visited targets, or first in an empty route) instead of every place.
 GRANULAR_ABOVE = 500
+#: Nearest targets a target may trade routes with in the local search.
+EXCHANGE_NEIGHBOURS = 8
 #: An insertion budget that never binds.
 UNLIMITED = 1 << 62
 
@@ -321,7 +323,7 @@ def _exchange(dist, speeds, service, near, routes, lengths, times, owner, end, l
             while p < lengths[a]:
                 i = routes[a, p]
                 moved = False
-                for g in range(near.shape[1]):
+                for g in range(min(EXCHANGE_NEIGHBOURS, near.shape[1])):
                     j = near[i, g]
                     b = owner[j]
                     if b < 0 or b == a or not (touched[a] or touched[b]):
@@ -492,13 +494,14 @@ def reward_insertion(data: SearchData, state: SearchState, rng: np.random.Genera
 
 
 #: Free targets squeeze_insertion tries to squeeze in per call.
-SQUEEZE_TRIES = 3
+SQUEEZE_TRIES = 1
 
 
 def squeeze_insertion(data: SearchData, state: SearchState, rng: np.random.Generator) -> None:
     """Insert as ratio_insertion does, then squeeze in free targets that fit no route's
     slack (:func:`.squeeze.squeeze`): up to SQUEEZE_TRIES of those some UAV can reach,
-    more rewarding ones more likely first."""
+    more rewarding ones more likely first (one by default: in development runs at 1 s three
+    tries cost more iterations than they gained)."""
     fill(data, state, rng, 1.0, RATIO_NOISE)
     free = np.flatnonzero(state.owner == -1)
     alone = (data.dist[0, free] + (data.dist[free, data.end] if data.end >= 0 else 0.0)) \

@@ -10,7 +10,9 @@ relocations (a target of an overrunning route to the cheapest place of another r
 exchanges (two targets of different routes trade places, each at its cheapest place in the
 other route) and route swaps (an overrunning UAV and one of another speed trade routes)
 lowers it, ties broken by total time. Reaching zero overrun gives a feasible
-plan with one more target; otherwise the plan is restored.
+plan with one more target; otherwise the plan is restored. A target whose cheapest overrun
+exceeds the other routes' total slack is not tried (such squeezes seldom succeed and cost
+the most).
 
 Moves look at the routes holding one of a target's ``near`` targets, so a pass stays local
 on large instances.
@@ -123,6 +125,8 @@ def squeeze(dist, speeds, service, near, routes, lengths, times, owner, end, lim
         over = _over(times[k] + added, limit)
         if over < best_over - EPSILON or (over < best_over + EPSILON and added < best_added):
             best_over, best_added, best_k, best_pos = over, added, k, pos
+    if best_over > (limit - times).sum() - (limit - times[best_k]):
+        return False  # more overrun than the other routes' slack: seldom absorbed
     saved_routes, saved_lengths = routes.copy(), lengths.copy()
     saved_times, saved_owner = times.copy(), owner.copy()
     kernels.insert(routes, lengths, owner, best_k, best_pos, j)
