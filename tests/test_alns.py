@@ -88,7 +88,6 @@ def test_granular_insertion_on_a_large_instance_keeps_the_state_consistent():
         _check_consistent(data, state, large)
 
 
-
 def _squeeze(data: SearchData, state: SearchState, target: int) -> bool:
     return squeeze.squeeze(data.dist, data.speeds, data.service, data.near, state.routes,
                            state.lengths, state.times, state.owner, data.end, data.limit,

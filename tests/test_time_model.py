@@ -68,34 +68,39 @@ def test_alns_kernels(instance):
                                       abs=1e-9)
 
 
-
 def test_alns_exchange_times_are_the_cheapest_route_times_after_the_trade(instance):
     """kernels.exchange_times (O(1) from its insertion cache) against every place tried with
-    the evaluator, for routes of one target and more."""
+    the evaluator, for routes of one target and more; the cache is used again after the
+    exchange it priced is made (kernels.exchange must forget both routes)."""
     data = SearchData.from_instance(instance)
     rng = np.random.default_rng(7)
-    for _ in range(40):
+    for _ in range(20):
         order = [int(t) for t in rng.permutation(instance.n) + 1]
         cut = int(rng.integers(1, instance.n))
-        routes = [order[:cut], order[cut:]]
         a, b = (int(k) for k in rng.choice(instance.num_uavs, 2, replace=False))
-        state = SearchState.from_routes(
-            data, [routes[0] if k == a else routes[1] if k == b else []
-                   for k in range(instance.num_uavs)])
+        routes = [[] for _ in range(instance.num_uavs)]
+        routes[a], routes[b] = order[:cut], order[cut:]
+        state = SearchState.from_routes(data, routes)
         cache = kernels.insertion_cache(data.reward.size, instance.num_uavs)
-        p, q = int(rng.integers(len(routes[0]))), int(rng.integers(len(routes[1])))
-        new_a, new_b, place_a, place_b = kernels.exchange_times(
-            data.dist, data.speeds, data.service, state.routes, state.lengths, state.times,
-            data.end, cache, a, p, b, q)
-        for k, route, mine, theirs, got, place in ((a, routes[0], p, routes[1][q], new_a,
-                                                     place_a),
-                                                    (b, routes[1], q, routes[0][p], new_b,
-                                                     place_b)):
-            rest = route[:mine] + route[mine + 1:]
-            times = [route_time(instance, k, rest[:at] + [theirs] + rest[at:])
-                     for at in range(len(rest) + 1)]
-            assert got == pytest.approx(min(times), abs=1e-9)
-            assert times[place] == pytest.approx(min(times), abs=1e-9)
+        for _ in range(2):
+            plan = state.plan().routes
+            p, q = int(rng.integers(len(plan[a]))), int(rng.integers(len(plan[b])))
+            new_a, new_b, place_a, place_b = kernels.exchange_times(
+                data.dist, data.speeds, data.service, state.routes, state.lengths,
+                state.times, data.end, cache, a, p, b, q)
+            for k, mine, theirs, got, place in ((a, p, plan[b][q], new_a, place_a),
+                                                (b, q, plan[a][p], new_b, place_b)):
+                rest = list(plan[k][:mine] + plan[k][mine + 1:])
+                times = [route_time(instance, k, rest[:at] + [theirs] + rest[at:])
+                         for at in range(len(rest) + 1)]
+                assert got == pytest.approx(min(times), abs=1e-9)
+                assert times[place] == pytest.approx(min(times), abs=1e-9)
+            kernels.exchange(state.routes, state.lengths, state.owner, cache, a, p, b, q,
+                             place_a, place_b)
+            state.refresh(data)
+            assert state.times[a] == pytest.approx(new_a, abs=1e-9)
+            assert state.times[b] == pytest.approx(new_b, abs=1e-9)
+
 
 def test_exact_pricing_routes_fit_the_time_limit(instance):
     # The ng-route labelling sums leg and service times its own way; every elementary

@@ -129,6 +129,17 @@ def remove(routes, lengths, owner, k, pos):
 
 
 @numba.njit(cache=True)
+def swap_routes(routes, lengths, owner, a, b):
+    """UAVs ``a`` and ``b`` trade routes (route times are the caller's)."""
+    for p in range(max(lengths[a], lengths[b])):
+        routes[a, p], routes[b, p] = routes[b, p], routes[a, p]
+    lengths[a], lengths[b] = lengths[b], lengths[a]
+    for k in (a, b):
+        for p in range(lengths[k]):
+            owner[routes[k, p]] = k
+
+
+@numba.njit(cache=True)
 def position_of(routes, lengths, k, j):
     for p in range(lengths[k]):
         if routes[k, p] == j:

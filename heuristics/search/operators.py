@@ -440,10 +440,7 @@ def route_exchange(data: SearchData, state: SearchState, rng: np.random.Generato
     if others.size == 0:
         return segment_removal(data, state, rng)
     b = int(others[rng.integers(others.size)])
-    state.routes[[a, b]] = state.routes[[b, a]]
-    state.lengths[[a, b]] = state.lengths[[b, a]]
-    for k in (a, b):
-        state.owner[state.routes[k, : state.lengths[k]]] = k
+    kernels.swap_routes(state.routes, state.lengths, state.owner, a, b)
     state.refresh(data)
     for k in (a, b):
         _trim(data.dist, data.speeds, data.service, data.reward, state.routes, state.lengths,
@@ -510,11 +507,9 @@ def squeeze_insertion(data: SearchData, state: SearchState, rng: np.random.Gener
     if free.size == 0:
         return
     order = np.argsort(-data.reward[free] * (1.0 + rng.random(free.size)))
-    for j in free[order[:SQUEEZE_TRIES]]:
-        if state.owner[j] == -1:
-            squeeze(data.dist, data.speeds, data.service, data.near, state.routes,
-                    state.lengths, state.times, state.owner, data.end, data.limit,
-                    MAX_SEGMENT, j)
+    for j in free[order[:SQUEEZE_TRIES]]:  # a squeeze serves only its own target
+        squeeze(data.dist, data.speeds, data.service, data.near, state.routes, state.lengths,
+                state.times, state.owner, data.end, data.limit, MAX_SEGMENT, j)
     state.refresh(data)
 
 

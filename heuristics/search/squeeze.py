@@ -48,9 +48,9 @@ def _best_move(dist, speeds, service, near, routes, lengths, times, owner, end, 
     ``(kind, a, p, b, q, pos_a, pos_b)`` with kind 0 relocate (target at ``routes[a, p]``
     into route b before ``pos_b``), 1 exchange (with ``routes[b, q]``, which goes to
     ``pos_a`` of route a without its target), 2 the UAVs a and b (of different speeds) trade
-    routes; kind -1 when no move lowers the overrun."""
+    routes; kind -1 when no move lowers the overrun, or the time at equal overrun."""
     K = lengths.size
-    best_over, best_time = EPSILON, -EPSILON  # a move must lower overrun, or time at equal overrun
+    best_over, best_time = EPSILON, -EPSILON  # see the docstring's last line
     move = (-1, -1, -1, -1, -1, -1, -1)
     seen = np.zeros(K, dtype=np.bool_)
     for a in range(K):
@@ -116,14 +116,17 @@ def squeeze(dist, speeds, service, near, routes, lengths, times, owner, end, lim
             max_segment, j):
     """Serve free target ``j`` without any route overrunning ``limit``, moving other targets
     between routes as needed (see the module docstring). Returns True and leaves the plan
-    changed on success; returns False with the plan as it was otherwise."""
+    changed on success; returns False with the plan as it was otherwise (also when ``j`` is
+    served already)."""
     K = lengths.size
+    if owner[j] != -1:
+        return False
     best_over, best_added, best_k, best_pos = np.inf, np.inf, -1, -1
     for k in range(K):
         added, pos = kernels.best_insertion(dist, speeds[k], service, routes[k], lengths[k],
                                             end, j, np.inf)
         over = _over(times[k] + added, limit)
-        if over < best_over - EPSILON or (over < best_over + EPSILON and added < best_added):
+        if _better(over, added, best_over, best_added):
             best_over, best_added, best_k, best_pos = over, added, k, pos
     if best_over > (limit - times).sum() - (limit - times[best_k]):
         return False  # more overrun than the other routes' slack: seldom absorbed
@@ -143,11 +146,7 @@ def squeeze(dist, speeds, service, near, routes, lengths, times, owner, end, lim
         if kind < 0:
             break
         if kind == 2:
-            for m in range(max(lengths[a], lengths[b])):
-                routes[a, m], routes[b, m] = routes[b, m], routes[a, m]
-            lengths[a], lengths[b] = lengths[b], lengths[a]
-            for k in (a, b):
-                owner[routes[k, : lengths[k]]] = k
+            kernels.swap_routes(routes, lengths, owner, a, b)
         elif kind == 1:
             kernels.exchange(routes, lengths, owner, cache, a, p, b, q, pos_a, pos_b)
         else:
