@@ -135,6 +135,15 @@ class Instance:
         return bool(np.all(self.reward == np.round(self.reward)))
 
     @property
+    def reward_unit(self) -> float:
+        """The greatest common divisor of the rewards when they are integers (every plan's
+        reward is a multiple of it, so a bound may be rounded down to one; 1.0 when every
+        reward is 0), else 0.0."""
+        if not self.has_integer_rewards:
+            return 0.0
+        return float(np.gcd.reduce(np.abs(self.reward).astype(np.int64))) or 1.0
+
+    @property
     def tolerance(self) -> float:
         """Absolute slack that absorbs float rounding in the time test (1e-9 * tmax)."""
         return 1e-9 * self.tmax

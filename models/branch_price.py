@@ -11,8 +11,9 @@ decisions (:mod:`.branching`). This module ties them together:
   the rest of the solve) and violated subset-row cuts are added, both followed by more
   column generation.
 * At every node whose gap is small enough, reduced-cost enumeration lists every route that
-  could be part of a better plan (reduced profit at least ``incumbent + 1 - z_LP`` with
-  integer rewards) and the set-packing MIP over them closes the node.
+  could be part of a better plan (reduced profit at least ``incumbent + u - z_LP``, ``u``
+  the greatest common divisor of integer rewards) and the set-packing MIP over them closes
+  the node.
 * Otherwise the node is split (:func:`.branching.branch`); open nodes are explored best
   bound first, and the global bound is the best open node's bound: valid at every moment.
 
@@ -206,7 +207,7 @@ class BranchAndPrice:
         self.incumbent = incumbent
         self.clock = clock
         self.settings = settings
-        self.integral = problem.instance.has_integer_rewards
+        self.unit = problem.instance.reward_unit  # 0.0: rewards are not integers
         self.master = RouteMaster(problem.rewards, problem.copies)
         for c, pricer in enumerate(problem.pricers):
             for target in np.flatnonzero(pricer.reachable):
@@ -231,11 +232,14 @@ class BranchAndPrice:
     def cutoff(self) -> float:
         """A node whose bound is at most this cannot hold a better plan."""
         best = self.incumbent.reward
-        return best + 1.0 - BOUND_EPS if self.integral else best + BOUND_EPS
+        return best + self.unit - BOUND_EPS if self.unit else best + BOUND_EPS
 
     def rounded(self, value: float) -> float:
-        """A bound rounded down to the next integer when rewards are integers."""
-        return math.floor(value + BOUND_EPS) if self.integral else value + BOUND_EPS
+        """A bound rounded down to a multiple of the reward unit (when rewards are integers:
+        every plan's reward is one)."""
+        if not self.unit:
+            return value + BOUND_EPS
+        return self.unit * math.floor((value + BOUND_EPS) / self.unit)
 
     def _values(self, lp: LPSolution) -> np.ndarray:
         return np.concatenate([[0.0], self.problem.rewards - lp.pi])

@@ -355,8 +355,9 @@ def _warm_start_plan(instance: Instance, warm_start: PlanLike | None, incumbent_
 
 
 def _round_bound(instance: Instance, bound: float, reward: float) -> float:
-    if instance.has_integer_rewards:
-        bound = math.floor(bound + 1e-6)
+    unit = instance.reward_unit
+    if unit:
+        bound = unit * math.floor((bound + 1e-6) / unit)
     return max(bound, reward)
 
 
@@ -409,8 +410,9 @@ def solve_mip(instance: Instance, *, seed: int | None = None, time_limit: float 
     options: dict[str, Any] = {"load_solutions": False,
                                "raise_exception_on_nonoptimal_result": False,
                                "threads": threads, "rel_gap": mip_gap}
-    if instance.has_integer_rewards and "abs_gap" in backend.CONFIG:
-        options["abs_gap"] = 0.99  # a gap below one reward unit proves an integer optimum
+    if instance.reward_unit and "abs_gap" in backend.CONFIG:
+        # a gap below one reward unit proves the optimum: every plan's reward is a multiple
+        options["abs_gap"] = 0.99 * instance.reward_unit
     can_warm_start = "warmstart_discrete_vars" in backend.CONFIG
 
     def remaining() -> float:

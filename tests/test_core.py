@@ -105,6 +105,15 @@ def test_instance_is_immutable_and_matrices_are_consistent():
     assert sorted(k for _, ks in classes for k in ks) == list(range(5))
 
 
+@pytest.mark.parametrize("rewards, unit", [([10, 30, 20], 10.0), ([6, 9, 0], 3.0),
+                                           ([0, 0, 0], 1.0), ([7, 5, 3], 1.0),
+                                           ([1.5, 3.0, 3.0], 0.0)])
+def test_reward_unit_is_the_greatest_common_divisor_of_integer_rewards(rewards, unit):
+    instance = Instance(name="u", depot=(0, 0), x=[1, 2, 3], y=[0, 0, 0], reward=rewards,
+                        service=[0, 0, 0], speeds=[1.0], tmax=10.0)
+    assert instance.reward_unit == unit
+
+
 def test_arrays_round_trip_uses_row_zero_as_depot():
     instance = etop.generate("small", 2)
     speeds, targets, time_lim = instance.to_arrays()
