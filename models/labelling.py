@@ -148,7 +148,8 @@ def _knapsack_order(T, service, profit, allowed, end_leg):
 
 @numba.njit(cache=True)
 def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
-                 cut_idx, cut_dual, n_cuts, threshold, mode, max_labels, deadline):
+                 cut_idx, cut_dual, n_cuts, threshold, mode, max_labels, deadline,
+                 extend_limit=np.inf):
     """Grow the routes of one class whose profit can exceed ``threshold``.
 
     ``T`` (V x V) leg times (``inf`` for a forbidden arc), ``T_full`` the same without
@@ -163,9 +164,13 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     In :data:`PRICE` and :data:`HEURISTIC` mode the threshold rises to the midpoint between
     ``threshold`` and the best profit found (the maximum is still found exactly) and routes
     with a profit above it are output; in :data:`ENUMERATE` mode every route with profit at
-    least ``threshold``. Returns ``(status, best, out, last, parent, profit)``: ``out`` the
-    output labels, ``best`` the largest route profit seen (``-inf`` if none), ``parent`` the
-    prefix of a label (-1 for the root, label 0, the empty route).
+    least ``threshold``. A label whose time exceeds ``extend_limit`` is kept (and output) but
+    not extended: one half of a bidirectional labelling (see :func:`price_bidirectional`).
+
+    Returns ``(status, best, threshold, out, labels)``: ``best`` the largest route profit seen
+    (``-inf`` if none), ``threshold`` the final (risen) threshold, ``out`` the output labels,
+    ``labels = (last, parent, time, profit, memory, cut_state, alive)`` by label id (label 0 is
+    the root, the empty route; ``parent`` -1 for it).
     """
     V = T.shape[0]
     n_vertices = allowed.size
@@ -318,7 +323,8 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             head[j] = count
             if mode == ENUMERATE:
                 twins[key] = count
-            heapq.heappush(heap, (t2, np.int64(count)))
+            if t2 <= extend_limit:
+                heapq.heappush(heap, (t2, np.int64(count)))
             if can_end[j]:
                 if (p2 > threshold) if adaptive else (p2 >= threshold):
                     if n_out >= out.size:
@@ -332,28 +338,153 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             count += 1
         if status != COMPLETE:
             break
-    return (status, best, out[:n_out].copy(), lab_v[:count].copy(), lab_par[:count].copy(),
-            lab_p[:count].copy())
+    return (status, best, threshold, out[:n_out].copy(),
+            (lab_v[:count], lab_par[:count], lab_t[:count], lab_p[:count], lab_mem[:count],
+             lab_cut[:count], lab_alive[:count]))
 
 
 @numba.njit(cache=True)
-def trace_routes(labels, last, parent):
-    """The routes of ``labels`` (target ids in visiting order) as ``(offsets, flat)``: route
-    r is ``flat[offsets[r]:offsets[r + 1]]``."""
-    offsets = np.zeros(labels.size + 1, dtype=np.int64)
-    for r in range(labels.size):
-        depth = 0
-        b = labels[r]
-        while b > 0:
-            depth += 1
-            b = parent[b]
-        offsets[r + 1] = offsets[r] + depth
+def _disjoint(a, b):
+    overlap = np.uint64(0)
+    for w in range(a.size):
+        overlap |= a[w] & b[w]
+    return overlap == 0
+
+
+@numba.njit(cache=True)
+def _shared_cut_dual(mine, theirs, cut_dual):
+    """The duals of the cuts whose state bit both labels have: a joined route crosses each
+    of them once more than its halves paid for."""
+    loss = 0.0
+    for w in range(mine.size):
+        both = mine[w] & theirs[w]
+        while both:
+            low = both & (~both + np.uint64(1))
+            bit = 0
+            while (np.uint64(1) << np.uint64(bit)) != low:
+                bit += 1
+            loss += cut_dual[w * 64 + bit]
+            both ^= low
+    return loss
+
+
+@numba.njit(cache=True)
+def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, deadline):
+    """Join every forward label whose time exceeds ``half`` (one that was not extended) with
+    the backward labels it can precede: ``forward = (last, parent, time, profit, memory,
+    cut_state, alive)`` as :func:`label_routes` returns them, ``backward`` the same from the
+    labelling of the reversed graph (a label there is a route suffix starting at its vertex,
+    its time including the last leg to the end point). A pair is a route when the leg
+    between them fits (``t_f + T[i, j] + t_b <= limit``) and the memories are disjoint; its
+    profit is the halves' profits less the duals of the cuts both halves are half-way
+    through. The threshold rises as in :func:`label_routes` (midpoint between ``base`` and
+    the best join).
+
+    Returns ``(status, best, pairs_forward, pairs_backward, values)`` for the pairs above
+    the threshold at the time they were found.
+    """
+    f_last, _, f_time, f_profit, f_mem, f_cut, f_alive = forward
+    b_last, _, b_time, b_profit, b_mem, b_cut, b_alive = backward
+    V = T.shape[0]
+    # The live backward labels (not the root) grouped by vertex, by increasing time, with
+    # the best profit up to each: the partners of a forward label are a prefix in time, and
+    # the scan down that prefix stops once no earlier label is worth enough.
+    live = np.flatnonzero(b_alive[1:]) + 1
+    live = live[np.argsort(b_time[live], kind="mergesort")]
+    live = live[np.argsort(b_last[live], kind="mergesort")]
+    start = np.zeros(V + 1, dtype=np.int64)
+    for q in range(live.size):
+        start[b_last[live[q]] + 1] += 1
+    for v in range(V):
+        start[v + 1] += start[v]
+    times = b_time[live]
+    best_before = np.empty(live.size)
+    for v in range(V):
+        running = -np.inf
+        for q in range(start[v], start[v + 1]):
+            running = max(running, b_profit[live[q]])
+            best_before[q] = running
+    top = -np.inf
+    if live.size:
+        top = best_before.max()
+    pairs_f = np.empty(256, dtype=np.int64)
+    pairs_b = np.empty(256, dtype=np.int64)
+    pair_value = np.empty(256)
+    n_pairs = 0
+    best = -np.inf
+    status = COMPLETE
+    for f in range(1, f_last.size):
+        if f % CLOCK_EVERY == 0 and now() >= deadline:
+            status = DEADLINE
+            break
+        tf = f_time[f]
+        pf = f_profit[f]
+        if not f_alive[f] or tf <= half or pf + top <= threshold:
+            continue
+        i = f_last[f]
+        for j in range(1, V):
+            lo = start[j]
+            if lo == start[j + 1] or _has(f_mem[f], j):
+                continue
+            left = limit - tf - T[i, j]
+            if left < 0.0:
+                continue
+            q = lo + np.searchsorted(times[lo:start[j + 1]], left, side="right") - 1
+            while q >= lo and pf + best_before[q] > threshold:
+                b = live[q]
+                q -= 1
+                pb = b_profit[b]
+                if pf + pb <= threshold or not _disjoint(f_mem[f], b_mem[b]):
+                    continue
+                value = pf + pb - _shared_cut_dual(f_cut[f], b_cut[b], cut_dual)
+                if value <= threshold:
+                    continue
+                if n_pairs >= pairs_f.size:
+                    pairs_f, pairs_b = _grow(pairs_f, n_pairs + 1), _grow(pairs_b, n_pairs + 1)
+                    pair_value = _grow(pair_value, n_pairs + 1)
+                pairs_f[n_pairs] = f
+                pairs_b[n_pairs] = b
+                pair_value[n_pairs] = value
+                n_pairs += 1
+                if value > best:
+                    best = value
+                    if best > base:
+                        threshold = max(threshold, base + 0.5 * (best - base))
+    return (status, best, pairs_f[:n_pairs].copy(), pairs_b[:n_pairs].copy(),
+            pair_value[:n_pairs].copy())
+
+
+@numba.njit(cache=True)
+def _depth(label, parent):
+    depth = 0
+    while label > 0:
+        depth += 1
+        label = parent[label]
+    return depth
+
+
+@numba.njit(cache=True)
+def trace_pairs(pairs_f, pairs_b, f_last, f_parent, b_last, b_parent):
+    """The routes of (forward label, backward label) pairs (label 0: an empty half) as
+    ``(offsets, flat)``, target ids in visiting order: the forward label's prefix, then the
+    backward label's suffix (a backward label's parent is the vertex after it)."""
+    offsets = np.zeros(pairs_f.size + 1, dtype=np.int64)
+    for r in range(pairs_f.size):
+        offsets[r + 1] = (offsets[r] + _depth(pairs_f[r], f_parent)
+                          + _depth(pairs_b[r], b_parent))
     flat = np.empty(offsets[-1], dtype=np.int64)
-    for r in range(labels.size):
-        b = labels[r]
-        pos = offsets[r + 1] - 1
-        while b > 0:
-            flat[pos] = last[b]
+    for r in range(pairs_f.size):
+        split = offsets[r] + _depth(pairs_f[r], f_parent)
+        a = pairs_f[r]
+        pos = split - 1
+        while a > 0:
+            flat[pos] = f_last[a]
             pos -= 1
-            b = parent[b]
+            a = f_parent[a]
+        b = pairs_b[r]
+        pos = split
+        while b > 0:
+            flat[pos] = b_last[b]
+            pos += 1
+            b = b_parent[b]
     return offsets, flat

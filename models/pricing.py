@@ -20,8 +20,9 @@ from .labelling import (
     HEURISTIC,
     PRICE,
     bitset_words,
+    join_labels,
     label_routes,
-    trace_routes,
+    trace_pairs,
 )
 
 #: Targets in each target's initial ng-neighbourhood (besides itself), nearest by leg time.
@@ -31,6 +32,8 @@ from .labelling import (
 NG_SIZE = 3
 #: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
 NG_MAX = 24
+#: Exact pricing grows routes from both ends to half the time limit and joins the halves.
+BIDIRECTIONAL = True
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,31 @@ class Cuts:
         return cls(ptr, index, np.ascontiguousarray(dual, dtype=np.float64))
 
 
+@dataclass(frozen=True)
+class Labelling:
+    """What one pricing or enumeration call found: ``status`` (a labelling status code),
+    ``best`` the largest route profit seen, and the output routes as pairs of a forward and a
+    backward label (``pairs_backward`` all 0 for a one-way labelling) with their ``profit``
+    (the sum of the values over the visits, less the cut duals, before the class's offset).
+    ``forward`` and ``backward`` are the label arrays :func:`label_routes` returns."""
+
+    status: int
+    best: float
+    pairs_forward: np.ndarray
+    pairs_backward: np.ndarray
+    profit: np.ndarray
+    forward: tuple
+    backward: tuple
+
+    def routes(self, which: np.ndarray) -> list[tuple[int, ...]]:
+        """The routes of the outputs ``which`` (indices), target ids in visiting order."""
+        offsets, flat = trace_pairs(self.pairs_forward[which], self.pairs_backward[which],
+                                    self.forward[0], self.forward[1], self.backward[0],
+                                    self.backward[1])
+        return [tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
+                for r in range(offsets.size - 1)]
+
+
 def set_bits(bits: np.ndarray, targets) -> None:
     """Set the bits of ``targets`` (ids 1..n) in the bitset ``bits``."""
     for target in targets:
@@ -101,6 +129,11 @@ class ClassPricer:
         self.limit = float(limit)
         self.end_leg = np.ascontiguousarray(end_leg, dtype=np.float64)
         self.n = self.reachable.size - 1
+        # the reversed graph of the backward labelling: its root's legs are the last legs
+        self.travel_reversed = self.travel.T.copy()
+        self.travel_reversed[0] = self.end_leg
+        self.travel_reversed[0, 0] = np.inf
+        self.bidirectional = BIDIRECTIONAL
         n = self.n
         self.ng = np.zeros((self.travel.shape[0], bitset_words(n)), dtype=np.uint64)
         self.ng_size = np.zeros(self.travel.shape[0], dtype=np.int64)
@@ -151,18 +184,47 @@ class ClassPricer:
         return True
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
-               deadline, neighbourhoods):
+               deadline, neighbourhoods) -> Labelling:
         travel = self.travel if restriction.travel is None else restriction.travel
         allowed = restriction.allowed
         if mode != ENUMERATE and restriction.travel is None:
             # With triangle-inequality times a target of value <= 0 never improves a route
             # (a forced arc may need one, so not at nodes that restrict arcs).
             allowed = allowed & (values > 0.0)
-        return label_routes(travel, self.travel, self.service, values, allowed,
-                            restriction.can_end,
-                            self.end_leg, self.limit, neighbourhoods,
-                            cuts.ptr, cuts.index, cuts.dual, cuts.dual.size,
-                            float(offset + threshold), mode, int(max_labels), float(deadline))
+        base = float(offset + threshold)
+        bidirectional = mode == PRICE and self.bidirectional
+        half = 0.5 * self.limit if bidirectional else np.inf
+        status, best, risen, out, forward = label_routes(
+            travel, self.travel, self.service, values, allowed, restriction.can_end,
+            self.end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index, cuts.dual,
+            cuts.dual.size, base, mode, int(max_labels), float(deadline), half)
+        none = np.zeros(out.size, dtype=np.int64)
+        result = Labelling(status, best, out, none, forward[3][out], forward, forward)
+        if not bidirectional or status != COMPLETE:
+            return result
+        # The second half: suffixes grown from the end on the reversed graph, whose root's
+        # legs are the last legs (to the end point, or 0 where a route may stop) and whose
+        # "last legs" are the legs from the depot.
+        reverse = travel.T.copy()
+        reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
+        reverse[0, 0] = np.inf
+        status, best_b, risen_b, out_b, backward = label_routes(
+            reverse, self.travel_reversed, self.service, values, allowed,
+            np.isfinite(travel[0]), self.travel[0], self.limit, neighbourhoods, cuts.ptr,
+            cuts.index, cuts.dual, cuts.dual.size, risen, mode, int(max_labels),
+            float(deadline), self.limit - half)
+        if status != COMPLETE:
+            return Labelling(status, max(best, best_b), out, none, result.profit, forward,
+                             backward)
+        status, best_j, pairs_f, pairs_b, joined = join_labels(
+            travel, self.limit, half, forward, backward, cuts.dual, max(risen, risen_b),
+            base, float(deadline))
+        zeros_b = np.zeros(out_b.size, dtype=np.int64)
+        return Labelling(status, max(best, best_b, best_j),
+                         np.concatenate([out, zeros_b, pairs_f]),
+                         np.concatenate([none, out_b, pairs_b]),
+                         np.concatenate([result.profit, backward[3][out_b], joined]),
+                         forward, backward)
 
     def price(self, values: np.ndarray, offset: float, *, eps: float,
               restriction: Restriction | None = None, cuts: Cuts | None = None,
@@ -181,25 +243,22 @@ class ClassPricer:
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        status, best, out, last, parent, profit = self._label(
+        labelling = self._label(
             values, offset, eps, restriction, cuts, HEURISTIC if heuristic else PRICE,
             max_labels, deadline, self.singletons if relaxed else self.ng)
         routes: list[tuple[int, ...]] = []
-        if out.size and not relaxed:
-            gains = profit[out] - offset
-            order = np.argsort(-gains, kind="mergesort")[: 4 * max_columns]
-            offsets, flat = trace_routes(out[order], last, parent)
+        if labelling.profit.size and not relaxed:
+            order = np.argsort(-labelling.profit, kind="mergesort")[: 4 * max_columns]
             seen: set[tuple[int, ...]] = set()
-            for r in range(offsets.size - 1):
-                route = tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
+            for route in labelling.routes(order):
                 key = tuple(sorted(route))
                 if key not in seen:
                     seen.add(key)
                     routes.append(route)
                 if len(routes) >= max_columns:
                     break
-        exact = status == COMPLETE and not heuristic
-        return exact, max(float(best) - offset, eps), routes
+        exact = labelling.status == COMPLETE and not heuristic
+        return exact, max(float(labelling.best) - offset, eps), routes
 
     def enumerate(self, values: np.ndarray, offset: float, threshold: float, *,
                   restriction: Restriction | None = None, cuts: Cuts | None = None,
@@ -211,14 +270,12 @@ class ClassPricer:
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        status, _, out, last, parent, _ = self._label(
+        labelling = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
             self.elementary)
-        if status != COMPLETE:
+        if labelling.status != COMPLETE:
             return False, []
-        offsets, flat = trace_routes(out, last, parent)
         routes: dict[frozenset[int], tuple[int, ...]] = {}
-        for r in range(offsets.size - 1):
-            route = tuple(int(v) for v in flat[offsets[r]:offsets[r + 1]])
+        for route in labelling.routes(np.arange(labelling.profit.size)):
             routes.setdefault(frozenset(route), route)
         return True, list(routes.values())

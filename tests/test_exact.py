@@ -8,7 +8,7 @@ import time
 import highspy
 import numpy as np
 import pytest
-from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance
+from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance, with_end_point
 
 import etop
 from etop import EtopError, Instance, evaluate
@@ -137,8 +137,9 @@ def test_node_limit_gives_a_valid_bound_and_feasible_status() -> None:
 
 
 def _fractional_tiny_instances(count: int, seed: int):
-    """Tiny instances whose root LP (without cuts) is above the optimum: only branching (or
-    enumeration) can prove them. With their brute-force optimum."""
+    """Tiny instances whose root LP (without cuts) is at least one reward unit (the rewards'
+    greatest common divisor) above the optimum: only branching (or enumeration) can prove
+    them. With their brute-force optimum."""
     rng = np.random.default_rng(seed)
     found = []
     while len(found) < count:
@@ -146,7 +147,9 @@ def _fractional_tiny_instances(count: int, seed: int):
         optimum, _ = brute_force_optimum(instance)
         root = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
                           max_enumerated_routes=0, max_nodes=1)
-        if root.stats["root_bound"] is not None and root.stats["root_bound"] >= optimum + 1.0:
+        unit = instance.reward_unit
+        if (root.stats["root_bound"] is not None
+                and root.stats["root_bound"] >= optimum + unit - 1e-6):
             found.append((instance, optimum))
     return found
 
@@ -160,7 +163,86 @@ def test_branch_and_price_alone_matches_brute_force_on_fractional_instances() ->
         assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
 
 
-def test_pricing_at_nodes_that_ban_and_force_arcs_is_exact() -> None:
+def _route_value(values: np.ndarray, route, triples, duals) -> float:
+    """A route's value under target values and subset-row cut duals (brute-force side)."""
+    crossings = [sum(route.count(t) for t in triple) // 2 for triple in triples]
+    return float(values[list(route)].sum() - np.dot(crossings, duals))
+
+
+@pytest.mark.parametrize("end_point", [False, True])
+def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bool) -> None:
+    # Routes grown from both ends to half the time limit and joined: the best elementary
+    # route under random values and cut duals is the brute force's, in both directions of
+    # labelling; with the default ng-neighbourhoods the best is at least that (a relaxation),
+    # and every route returned fits the time limit and is worth at most the best.
+    from etop.models.branch_price import Problem
+    from etop.models.pricing import Cuts
+    rng = np.random.default_rng(31)
+    checked = 0
+    for trial in range(40):
+        instance = random_tiny_instance(rng, f"tiny-{trial}")
+        if end_point:
+            instance = with_end_point(instance)
+        n = instance.n
+        if n < 3:
+            continue
+        targets = np.arange(1, n + 1)
+        triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))
+                   for _ in range(2)]
+        duals = rng.uniform(0.0, 3.0, len(triples))
+        cuts = Cuts.build(n, triples, duals)
+        values = np.concatenate([[0.0], rng.uniform(0.0, 6.0, n)])
+        k = instance.speed_classes()[0][1][0]
+        pricer = Problem(instance).pricers[0]
+        truth = 1e-6
+        for size in range(1, n + 1):
+            for route in itertools.permutations(range(1, n + 1), size):
+                if (pricer.reachable[list(route)].all()
+                        and route_time(instance, k, list(route)) <= instance.build_limit):
+                    truth = max(truth, _route_value(values, route, triples, duals))
+        for bidirectional in (False, True):
+            pricer.bidirectional = bidirectional
+            for memory, exact_value in ((pricer.elementary, True), (pricer.ng, False)):
+                pricer.ng = memory
+                exact, best, routes = pricer.price(values, 0.0, eps=1e-6, cuts=cuts,
+                                                   max_labels=10**6, max_columns=50)
+                assert exact
+                if exact_value:
+                    assert best == pytest.approx(truth), (trial, bidirectional)
+                else:
+                    assert best >= truth - 1e-9, (trial, bidirectional)
+                for route in routes:
+                    assert route_time(instance, k, list(route)) <= instance.build_limit + 1e-9
+                    assert _route_value(values, route, triples, duals) <= best + 1e-9
+            pricer.ng = Problem(instance).pricers[0].ng
+        checked += 1
+    assert checked > 20
+
+
+def test_bidirectional_pricing_agrees_with_one_way_on_a_chao_instance() -> None:
+    # Long routes (Chao's p2.2.k, 19 targets a route may mostly visit): the same best
+    # elementary route value both ways under random values and cuts.
+    from etop.models.branch_price import Problem
+    from etop.models.pricing import Cuts
+    instance = etop.suite_instance("p2.2.k")
+    rng = np.random.default_rng(32)
+    pricer = Problem(instance).pricers[0]
+    pricer.ng = pricer.elementary
+    triples = [(1, 2, 3), (4, 5, 6), (2, 7, 9)]
+    for _ in range(3):
+        values = np.concatenate([[0.0], instance.reward * rng.uniform(0.0, 1.0, instance.n)])
+        cuts = Cuts.build(instance.n, triples, rng.uniform(0.0, 5.0, len(triples)))
+        best = {}
+        for bidirectional in (False, True):
+            pricer.bidirectional = bidirectional
+            exact, best[bidirectional], _ = pricer.price(values, 0.0, eps=1e-6, cuts=cuts,
+                                                         max_labels=10**7, max_columns=5)
+            assert exact
+        assert best[True] == pytest.approx(best[False])
+
+
+@pytest.mark.parametrize("bidirectional", [False, True])
+def test_pricing_at_nodes_that_ban_and_force_arcs_is_exact(bidirectional: bool) -> None:
     # The best route under a node's arc decisions, by the labelling and by brute force over
     # every order of every target subset (the completion bound must not treat a banned arc
     # as a target out of reach).
@@ -169,10 +251,13 @@ def test_pricing_at_nodes_that_ban_and_force_arcs_is_exact() -> None:
     rng = np.random.default_rng(25)
     for trial in range(60):
         instance = random_tiny_instance(rng, f"tiny-{trial}")
+        if bidirectional and trial % 2:
+            instance = with_end_point(instance)
         n = instance.n
         if n < 3:
             continue
         pricer = Problem(instance).pricers[0]
+        pricer.bidirectional = bidirectional
         pricer.ng = pricer.elementary  # elementary routes: the best one is the brute force's
         node = branching.Node.root(n, [1], 0.0)
         i, j = (int(v) for v in rng.choice(np.arange(1, n + 1), 2, replace=False))
@@ -294,6 +379,24 @@ def test_non_integer_rewards_use_the_lp_value_itself() -> None:
         result = etop.solve(instance, "exact", incumbent_method="none")
         _check(instance, result)
         assert result.status == "optimal" and result.reward == pytest.approx(optimum), i
+
+
+def test_bounds_are_rounded_to_the_rewards_common_divisor() -> None:
+    # Rewards in tens: every plan is worth a multiple of 10, so is every bound, and a root
+    # LP less than 10 above the optimum proves it (Chao's set 3 counts in tens).
+    instances = [instance.replace(reward=10.0 * instance.reward)
+                 for instance, _ in _fractional_tiny_instances(6, seed=24)]
+    assert [instance.reward_unit for instance in instances] == [10.0] * 6
+    for instance in instances:
+        optimum, _ = brute_force_optimum(instance)
+        root = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
+                          max_enumerated_routes=0, max_nodes=1)
+        _check(instance, root)
+        assert root.bound % 10.0 == 0.0 and root.bound >= optimum
+        if root.stats["root_bound"] < optimum + 10.0:
+            assert root.status == "optimal" and root.stats["proof"] == "floor_lp"
+        result = etop.solve(instance, "exact", incumbent_method="none")
+        assert result.status == "optimal" and result.reward == pytest.approx(optimum)
 
 
 def test_same_input_same_plan() -> None:
