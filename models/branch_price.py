@@ -38,7 +38,7 @@ from etop.packing import plan_columns, solve_packing
 from etop.plan import Plan
 
 from .branching import FRACTIONAL, Node, branch
-from .cuts import violated_triples
+from .cuts import violated_cuts
 from .master import Column, LPSolution, RouteMaster
 from .pricing import ClassPricer, Cuts
 
@@ -248,7 +248,7 @@ class BranchAndPrice:
         # A cut whose dual is zero changes no route's value: the labelling skips it.
         active = np.flatnonzero(lp.sigma > BOUND_EPS)
         return Cuts.build(self.problem.instance.n, [self.master.triples[s] for s in active],
-                          lp.sigma[active])
+                          lp.sigma[active], [self.master.cut_memory[s] for s in active])
 
     # ---- column generation ---------------------------------------------------------------
     def column_generation(self, node: Node, deadline: float = math.inf) -> NodeResult | None:
@@ -339,12 +339,12 @@ class BranchAndPrice:
         room = MAX_CUTS - len(self.master.triples)
         if room <= 0:
             return 0
-        triples = violated_triples(self.master.columns, lp.z, limit=min(room, CUTS_PER_ROUND),
-                                   known=set(self.master.triples))
-        for triple in triples:
-            self.master.add_cut(triple)
+        cuts = violated_cuts(self.master.columns, lp.z, limit=min(room, CUTS_PER_ROUND),
+                             known=set(self.master.triples))
+        for triple, memory in cuts:
+            self.master.add_cut(triple, memory)
         self.stats["cuts"] = len(self.master.triples)
-        return len(triples)
+        return len(cuts)
 
     def strengthening_budget(self) -> float:
         """Seconds the column generation after ng growth (and, again, after cuts) may take:

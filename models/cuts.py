@@ -4,6 +4,11 @@ For targets ``S = {i, j, k}`` no plan has two routes that each visit two of them
 ``sum_p floor(|p & S| / 2) z_p <= 1``. Over the fractional routes of an LP optimum the left
 side is ``w_ij + w_ik + w_jk - 2 w_ijk`` with ``w`` the weight of the routes visiting a pair
 or all three (a route visiting all three is in three pairs, its coefficient is 1).
+
+Each cut gets a limited memory (Pecin et al. 2017): the triple and, in each violating route,
+the targets between the two closest of its visits to the triple. Those routes keep their
+coefficient, so the cut stays as violated, while labels elsewhere forget its state: the
+pricing's dominance is far less weakened than with a full memory.
 """
 
 from __future__ import annotations
@@ -18,11 +23,12 @@ from .master import Column, cut_coefficient
 MIN_VIOLATION = 0.05
 
 
-def violated_triples(columns: list[Column], z: np.ndarray, *, limit: int,
-                     known: set[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
-    """At most ``limit`` triples (target ids, sorted) whose cut the LP optimum ``z`` (by
-    column) violates by more than :data:`MIN_VIOLATION`, most violated first; ``known``
-    cuts are skipped."""
+def violated_cuts(columns: list[Column], z: np.ndarray, *, limit: int,
+                  known: set[tuple[int, int, int]]
+                  ) -> list[tuple[tuple[int, int, int], frozenset[int]]]:
+    """At most ``limit`` ``(triple, memory)`` cuts (target ids, the triple sorted) that the LP
+    optimum ``z`` (by column) violates by more than :data:`MIN_VIOLATION`, most violated
+    first; ``known`` triples are skipped."""
     fractional = [p for p in np.flatnonzero((z > 1e-6) & (z < 1 - 1e-6))]
     if not fractional:
         return []
@@ -49,4 +55,21 @@ def violated_triples(columns: list[Column], z: np.ndarray, *, limit: int,
             if lhs > 1 + MIN_VIOLATION:
                 found.append((lhs, triple))
     found.sort(key=lambda item: -item[0])
-    return [triple for _, triple in found[:limit]]
+    return [(triple, _memory(triple, [columns[p][1] for p in fractional]))
+            for _, triple in found[:limit]]
+
+
+def _memory(triple: tuple[int, int, int], routes: list[tuple[int, ...]]) -> frozenset[int]:
+    """The triple and, for every route visiting it two or three times (coefficient 1), the
+    targets between the two consecutive visits closest to each other; for a route visiting
+    it more often (an ng-cycle), between its first and last visit."""
+    memory = set(triple)
+    for route in routes:
+        visits = [pos for pos, target in enumerate(route) if target in triple]
+        if len(visits) > 3:
+            memory.update(route[visits[0]:visits[-1] + 1])
+        elif len(visits) >= 2:
+            first, last = min(zip(visits, visits[1:], strict=False),
+                              key=lambda pair: pair[1] - pair[0])
+            memory.update(route[first:last + 1])
+    return frozenset(memory)

@@ -22,8 +22,14 @@ reach it in time are kept.
   outside the memory that are still reachable, each weighing its service time plus its
   cheapest incoming leg, into the time left. It is computed when a label is taken up; a new
   label only gets the cheaper bound "time left x the best profit per weight".
-* **Subset-row cuts** (rank-1, three targets, multiplier 1/2). A route pays a cut's dual
-  ``sigma_s`` for every second visit to a member; the label carries one state bit per cut.
+* **Subset-row cuts** (rank-1, three targets, multiplier 1/2, limited memory). A route pays
+  a cut's dual ``sigma_s`` for every second visit to a member since it last left the cut's
+  memory; the label carries one state bit per cut, cleared on entering a target outside
+  the memory.
+* **Bidirectional.** :func:`label_routes` with ``extend_limit`` half the time limit grows
+  prefixes from the depot; on the reversed graph (its root's legs are the last legs) it
+  grows suffixes; :func:`join_labels` joins them. A route is found at the first target
+  where its prefix passes half the limit, so only the labels that did are joined.
 
 Vertex ids are those of :class:`etop.Instance` (0 depot, 1..n targets, n+1 end point). A
 bitset over targets is ``words = n // 64 + 1`` uint64 words, bit ``i - 1`` for target ``i``.
@@ -148,7 +154,7 @@ def _knapsack_order(T, service, profit, allowed, end_leg):
 
 @numba.njit(cache=True)
 def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
-                 cut_idx, cut_dual, n_cuts, threshold, mode, max_labels, deadline,
+                 cut_idx, cut_dual, cut_keep, n_cuts, threshold, mode, max_labels, deadline,
                  extend_limit=np.inf):
     """Grow the routes of one class whose profit can exceed ``threshold``.
 
@@ -159,13 +165,15 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     vertex id (where a route may stop), ``end_leg`` the last leg to the end point (zeros
     without one), ``limit`` = :attr:`etop.Instance.build_limit`, ``ng`` (V x words) the
     neighbourhood bitsets. Cuts: the cuts containing target ``j`` are
-    ``cut_idx[cut_ptr[j]:cut_ptr[j + 1]]``, their duals ``cut_dual``, ``n_cuts`` in all.
+    ``cut_idx[cut_ptr[j]:cut_ptr[j + 1]]``, their duals ``cut_dual``, ``n_cuts`` in all;
+    ``cut_keep[j]`` (a bitset over cuts) those whose memory holds ``j``: entering ``j`` clears
+    the state of the others.
 
     In :data:`PRICE` and :data:`HEURISTIC` mode the threshold rises to the midpoint between
     ``threshold`` and the best profit found (the maximum is still found exactly) and routes
     with a profit above it are output; in :data:`ENUMERATE` mode every route with profit at
     least ``threshold``. A label whose time exceeds ``extend_limit`` is kept (and output) but
-    not extended: one half of a bidirectional labelling (see :func:`price_bidirectional`).
+    not extended: one half of a bidirectional labelling (see :func:`join_labels`).
 
     Returns ``(status, best, threshold, out, labels)``: ``best`` the largest route profit seen
     (``-inf`` if none), ``threshold`` the final (risen) threshold, ``out`` the output labels,
@@ -229,7 +237,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
                 continue
             p2 = p + profit[j]
             for w in range(cut_words):
-                state[w] = lab_cut[a, w]
+                state[w] = lab_cut[a, w] & cut_keep[j, w]
             for q in range(cut_ptr[j], cut_ptr[j + 1]):
                 s = cut_idx[q]
                 bit = np.uint64(1) << np.uint64(s & 63)

@@ -4,10 +4,11 @@ branching bounds change.
 Rows: target ``i`` (id 1..n) is row ``i - 1``, ``sum_p a_ip z_p`` in ``[lower_i, 1]`` (``a_ip``
 the number of visits, 2 on an ng-route's cycle); speed class ``c`` is row ``n + c``, its route
 count in ``[lower_c, upper_c]`` (``[0, m_c]`` at the root); subset-row cut ``s`` on targets
-``S`` is row ``n + C + s``, ``sum_p floor(|p & S| / 2) z_p <= 1``. A column is a route of one
-class worth its reward (a revisit counted again; such a column never reaches 1). Each row
-has an artificial column of cost :attr:`RouteMaster.penalty` so a node's LP is always
-feasible: an LP that needs one is worth less than nothing, and the node is pruned.
+``S`` is row ``n + C + s``, ``sum_p a_Sp z_p <= 1`` (``a_Sp``: :func:`cut_coefficient`). A
+column is a route of one class worth its reward (a revisit counted again; such a column
+never reaches 1). Each row has an artificial column of cost :attr:`RouteMaster.penalty` so
+a node's LP is always feasible: an LP that needs one is worth less than nothing, and the
+node is pruned.
 """
 
 from __future__ import annotations
@@ -36,9 +37,21 @@ class LPSolution:
     artificial: float
 
 
-def cut_coefficient(route: Sequence[int], triple: Sequence[int]) -> int:
-    """``floor(visits of the triple's targets / 2)``: a subset-row cut's coefficient."""
-    return sum(route.count(t) for t in triple) // 2
+def cut_coefficient(route: Sequence[int], triple: Sequence[int],
+                    memory: frozenset[int] | None = None) -> int:
+    """A subset-row cut's coefficient for ``route``: ``floor(visits of the triple's targets /
+    2)`` with full memory (``memory`` None); with a limited memory (a set of targets holding
+    the triple) the count starts again after every visit outside it, so the coefficient is
+    the sum of ``floor(visits / 2)`` over the route's stretches inside the memory (Pecin et
+    al. 2017; never above the full one, so the cut stays valid)."""
+    total = half = 0
+    for target in route:
+        if memory is not None and target not in memory:
+            half = 0
+        if target in triple:
+            total += half
+            half ^= 1
+    return total
 
 
 class RouteMaster:
@@ -63,6 +76,7 @@ class RouteMaster:
         self.retired: list[bool] = []  # columns switched off at every node
         self._keys: set[Column] = set()
         self.triples: list[tuple[int, int, int]] = []
+        self.cut_memory: list[frozenset[int]] = []  # by cut: its limited memory
 
     def add(self, cls: int, route: Sequence[int]) -> bool:
         """Add a route of class ``cls``; False if it was already there or is empty."""
@@ -78,7 +92,7 @@ class RouteMaster:
         index = [t - 1 for t in visits] + [self.n + cls]
         value = [float(k) for k in visits.values()] + [1.0]
         for s, triple in enumerate(self.triples):
-            coefficient = cut_coefficient(route, triple)
+            coefficient = cut_coefficient(route, triple, self.cut_memory[s])
             if coefficient:
                 index.append(self.n + self.classes + s)
                 value.append(float(coefficient))
@@ -87,15 +101,17 @@ class RouteMaster:
                           np.array(value))
         return True
 
-    def add_cut(self, triple: tuple[int, int, int]) -> None:
-        """Add the subset-row cut on three targets (ids) to every column, present and future."""
-        coefficients = np.array([cut_coefficient(route, triple) for _, route in self.columns],
-                                dtype=np.float64)
+    def add_cut(self, triple: tuple[int, int, int], memory: frozenset[int]) -> None:
+        """Add the subset-row cut on three targets (ids) with its limited ``memory`` (see
+        :func:`cut_coefficient`) to every column, present and future."""
+        coefficients = np.array([cut_coefficient(route, triple, memory)
+                                 for _, route in self.columns], dtype=np.float64)
         members = np.flatnonzero(coefficients)
         self.model.addRow(-INF, 1.0, members.size,
                           (self._artificials + members).astype(np.int32),
                           coefficients[members])
         self.triples.append(triple)
+        self.cut_memory.append(memory)
 
     def remove_cuts(self, count: int) -> None:
         """Remove the ``count`` most recent cuts."""
@@ -104,6 +120,7 @@ class RouteMaster:
         first = self.n + self.classes + len(self.triples) - count
         self.model.deleteRows(count, np.arange(first, first + count, dtype=np.int32))
         del self.triples[-count:]
+        del self.cut_memory[-count:]
 
     def set_rows(self, target_lower: np.ndarray, class_lower: np.ndarray,
                  class_upper: np.ndarray) -> None:

@@ -52,14 +52,20 @@ class Restriction:
 @dataclass(frozen=True)
 class Cuts:
     """Subset-row cuts in the layout the labelling reads: the cuts of target ``j`` are
-    ``index[ptr[j]:ptr[j + 1]]``; ``dual`` by cut (>= 0)."""
+    ``index[ptr[j]:ptr[j + 1]]``; ``dual`` by cut (>= 0); ``keep`` (vertex x words of a bitset
+    over cuts) the cuts whose memory holds the vertex: a label entering a vertex forgets the
+    state of every other cut."""
 
     ptr: np.ndarray
     index: np.ndarray
     dual: np.ndarray
+    keep: np.ndarray
 
     @classmethod
-    def build(cls, n: int, triples: list[tuple[int, int, int]], dual: np.ndarray) -> Cuts:
+    def build(cls, n: int, triples: list[tuple[int, int, int]], dual: np.ndarray,
+              memories: list[frozenset[int]] | None = None) -> Cuts:
+        """Cuts on ``triples`` (target ids) with their ``dual`` values and limited
+        ``memories`` (None: full memory, every target)."""
         members: list[list[int]] = [[] for _ in range(n + 2)]
         for s, triple in enumerate(triples):
             for target in triple:
@@ -67,7 +73,13 @@ class Cuts:
         ptr = np.zeros(n + 3, dtype=np.int64)
         ptr[1:] = np.cumsum([len(m) for m in members])
         index = np.array([s for m in members for s in m], dtype=np.int64)
-        return cls(ptr, index, np.ascontiguousarray(dual, dtype=np.float64))
+        keep = np.zeros((n + 1, len(triples) // 64 + 1), dtype=np.uint64)
+        for s in range(len(triples)):
+            bit = np.uint64(1) << np.uint64(s & 63)
+            holders = range(1, n + 1) if memories is None else memories[s]
+            for target in holders:
+                keep[target, s >> 6] |= bit
+        return cls(ptr, index, np.ascontiguousarray(dual, dtype=np.float64), keep)
 
 
 @dataclass(frozen=True)
@@ -197,7 +209,7 @@ class ClassPricer:
         status, best, risen, out, forward = label_routes(
             travel, self.travel, self.service, values, allowed, restriction.can_end,
             self.end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index, cuts.dual,
-            cuts.dual.size, base, mode, int(max_labels), float(deadline), half)
+            cuts.keep, cuts.dual.size, base, mode, int(max_labels), float(deadline), half)
         none = np.zeros(out.size, dtype=np.int64)
         result = Labelling(status, best, out, none, forward[3][out], forward, forward)
         if not bidirectional or status != COMPLETE:
@@ -211,7 +223,7 @@ class ClassPricer:
         status, best_b, risen_b, out_b, backward = label_routes(
             reverse, self.travel_reversed, self.service, values, allowed,
             np.isfinite(travel[0]), self.travel[0], self.limit, neighbourhoods, cuts.ptr,
-            cuts.index, cuts.dual, cuts.dual.size, risen, mode, int(max_labels),
+            cuts.index, cuts.dual, cuts.keep, cuts.dual.size, risen, mode, int(max_labels),
             float(deadline), self.limit - half)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,

@@ -163,18 +163,31 @@ def test_branch_and_price_alone_matches_brute_force_on_fractional_instances() ->
         assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
 
 
-def _route_value(values: np.ndarray, route, triples, duals) -> float:
-    """A route's value under target values and subset-row cut duals (brute-force side)."""
-    crossings = [sum(route.count(t) for t in triple) // 2 for triple in triples]
+def _route_value(values: np.ndarray, route, triples, duals, memories) -> float:
+    """A route's value under target values and limited-memory subset-row cut duals
+    (brute-force side): a cut counts floor(visits / 2) over each maximal stretch of the
+    route inside its memory."""
+    crossings = []
+    for triple, memory in zip(triples, memories, strict=True):
+        stretches, current = [], []
+        for target in route:
+            if target in memory:
+                current.append(target)
+            else:
+                stretches.append(current)
+                current = []
+        stretches.append(current)
+        crossings.append(sum(sum(t in triple for t in part) // 2 for part in stretches))
     return float(values[list(route)].sum() - np.dot(crossings, duals))
 
 
 @pytest.mark.parametrize("end_point", [False, True])
 def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bool) -> None:
     # Routes grown from both ends to half the time limit and joined: the best elementary
-    # route under random values and cut duals is the brute force's, in both directions of
-    # labelling; with the default ng-neighbourhoods the best is at least that (a relaxation),
-    # and every route returned fits the time limit and is worth at most the best.
+    # route under random values and limited-memory cut duals is the brute force's, in both
+    # directions of labelling; with the default ng-neighbourhoods the best is at least that
+    # (a relaxation), and every route returned fits the time limit and is worth at most the
+    # best.
     from etop.models.branch_price import Problem
     from etop.models.pricing import Cuts
     rng = np.random.default_rng(31)
@@ -190,7 +203,10 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
         triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))
                    for _ in range(2)]
         duals = rng.uniform(0.0, 3.0, len(triples))
-        cuts = Cuts.build(n, triples, duals)
+        memories = [frozenset(triple) | frozenset(int(t) for t in targets
+                                                  if rng.random() < 0.5)
+                    for triple in triples]
+        cuts = Cuts.build(n, triples, duals, memories)
         values = np.concatenate([[0.0], rng.uniform(0.0, 6.0, n)])
         k = instance.speed_classes()[0][1][0]
         pricer = Problem(instance).pricers[0]
@@ -199,7 +215,7 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
             for route in itertools.permutations(range(1, n + 1), size):
                 if (pricer.reachable[list(route)].all()
                         and route_time(instance, k, list(route)) <= instance.build_limit):
-                    truth = max(truth, _route_value(values, route, triples, duals))
+                    truth = max(truth, _route_value(values, route, triples, duals, memories))
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
             for memory, exact_value in ((pricer.elementary, True), (pricer.ng, False)):
@@ -213,7 +229,7 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
                     assert best >= truth - 1e-9, (trial, bidirectional)
                 for route in routes:
                     assert route_time(instance, k, list(route)) <= instance.build_limit + 1e-9
-                    assert _route_value(values, route, triples, duals) <= best + 1e-9
+                    assert _route_value(values, route, triples, duals, memories) <= best + 1e-9
             pricer.ng = Problem(instance).pricers[0].ng
         checked += 1
     assert checked > 20
@@ -326,6 +342,25 @@ def test_subset_row_cuts_are_valid_and_tighten_the_root() -> None:
         assert cut.stats["root_bound"] <= plain.stats["root_bound"] + 1e-6
         tighter += cut.stats["root_bound"] < plain.stats["root_bound"] - 1e-6
     assert tighter > 0
+
+
+def test_limited_memory_keeps_the_violating_routes_coefficients() -> None:
+    # Three routes at 1/2 each visit two of {1, 2, 3} with other targets between: the cut
+    # is violated (3/2 > 1), its memory holds what lies between, and a route that leaves the
+    # memory between two visits counts them in separate stretches.
+    from etop.models.cuts import violated_cuts
+    from etop.models.master import cut_coefficient
+    columns = [(0, (1, 4, 2)), (0, (2, 5, 3)), (0, (3, 1, 6, 7, 2))]
+    found = violated_cuts(columns, np.full(3, 0.5), limit=5, known=set())
+    for triple, memory in found:
+        for _, route in columns:
+            assert cut_coefficient(route, triple, memory) == cut_coefficient(route, triple)
+    triple = (1, 2, 3)
+    memory = dict(found)[triple]
+    assert memory == frozenset({1, 2, 3, 4, 5})
+    assert cut_coefficient((1, 6, 2), triple, memory) == 0
+    assert cut_coefficient((1, 6, 2, 4, 3), triple, memory) == 1
+    assert cut_coefficient((1, 2, 3, 1), triple) == 2
 
 
 def test_a_300_target_instance_gets_a_bound_below_the_total_within_its_limit() -> None:
