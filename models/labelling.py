@@ -15,8 +15,8 @@ reach it in time are kept.
   whose state ``a`` has and ``b`` has not is at least ``p_b``; every extension of ``b`` is then
   matched by one of ``a``. Mode :data:`HEURISTIC` ignores memory and cut state (fast, not
   exact); mode :data:`ENUMERATE` keeps, of two labels with the same vertex, memory and cut
-  state, only the faster one (so it outputs every route above the threshold, one order per
-  visited set and last vertex).
+  state, only one that is faster and at least as profitable (so it outputs every route set
+  above the threshold, in at least one order).
 * **Completion bound.** A label is dropped when its profit plus a fractional-knapsack bound
   on what any extension can still add cannot beat the threshold: the bound packs the targets
   outside the memory that are still reachable, each weighing its service time plus its
@@ -268,10 +268,12 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
                         same = same and lab_mem[c, w] == memory[w]
                     for w in range(cut_words):
                         same = same and lab_cut[c, w] == state[w]
-                    if same:
-                        if lab_t[c] <= t2:
-                            continue
-                        lab_alive[c] = False  # the new label replaces its slower twin
+                    # (limited-memory cuts make the profit depend on the order, not only on
+                    # the visited set: a twin goes only when it is slower and no richer)
+                    if same and lab_t[c] <= t2 and lab_p[c] >= p2:
+                        continue
+                    if same and t2 <= lab_t[c] and p2 >= lab_p[c]:
+                        lab_alive[c] = False  # the new label replaces its twin
             else:
                 prev = -1
                 c = head[j]
@@ -351,6 +353,12 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
              lab_cut[:count], lab_alive[:count]))
 
 
+@numba.njit(cache=True, inline="always")
+def _below(value, threshold, adaptive):
+    """Too low to keep: at most the threshold (pricing) or below it (enumeration)."""
+    return value <= threshold if adaptive else value < threshold
+
+
 @numba.njit(cache=True)
 def _disjoint(a, b):
     overlap = np.uint64(0)
@@ -377,7 +385,8 @@ def _shared_cut_dual(mine, theirs, cut_dual):
 
 
 @numba.njit(cache=True)
-def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, deadline):
+def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, adaptive,
+                max_pairs, deadline):
     """Join every forward label whose time exceeds ``half`` (one that was not extended) with
     the backward labels it can precede: ``forward = (last, parent, time, profit, memory,
     cut_state, alive)`` as :func:`label_routes` returns them, ``backward`` the same from the
@@ -385,11 +394,12 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, de
     its time including the last leg to the end point). A pair is a route when the leg
     between them fits (``t_f + T[i, j] + t_b <= limit``) and the memories are disjoint; its
     profit is the halves' profits less the duals of the cuts both halves are half-way
-    through. The threshold rises as in :func:`label_routes` (midpoint between ``base`` and
-    the best join).
+    through. With ``adaptive`` the threshold rises as in :func:`label_routes` (midpoint
+    between ``base`` and the best join) and pairs above it are kept; without, every pair
+    whose profit reaches it (enumeration), at most ``max_pairs`` (status
+    :data:`LABEL_LIMIT` beyond).
 
-    Returns ``(status, best, pairs_forward, pairs_backward, values)`` for the pairs above
-    the threshold at the time they were found.
+    Returns ``(status, best, pairs_forward, pairs_backward, values)`` for the pairs kept.
     """
     f_last, _, f_time, f_profit, f_mem, f_cut, f_alive = forward
     b_last, _, b_time, b_profit, b_mem, b_cut, b_alive = backward
@@ -427,7 +437,7 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, de
             break
         tf = f_time[f]
         pf = f_profit[f]
-        if not f_alive[f] or tf <= half or pf + top <= threshold:
+        if not f_alive[f] or tf <= half or _below(pf + top, threshold, adaptive):
             continue
         i = f_last[f]
         for j in range(1, V):
@@ -438,15 +448,18 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, de
             if left < 0.0:
                 continue
             q = lo + np.searchsorted(times[lo:start[j + 1]], left, side="right") - 1
-            while q >= lo and pf + best_before[q] > threshold:
+            while q >= lo and not _below(pf + best_before[q], threshold, adaptive):
                 b = live[q]
                 q -= 1
                 pb = b_profit[b]
-                if pf + pb <= threshold or not _disjoint(f_mem[f], b_mem[b]):
+                if _below(pf + pb, threshold, adaptive) or not _disjoint(f_mem[f], b_mem[b]):
                     continue
                 value = pf + pb - _shared_cut_dual(f_cut[f], b_cut[b], cut_dual)
-                if value <= threshold:
+                if _below(value, threshold, adaptive):
                     continue
+                if n_pairs >= max_pairs:
+                    status = LABEL_LIMIT
+                    break
                 if n_pairs >= pairs_f.size:
                     pairs_f, pairs_b = _grow(pairs_f, n_pairs + 1), _grow(pairs_b, n_pairs + 1)
                     pair_value = _grow(pair_value, n_pairs + 1)
@@ -456,8 +469,12 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, de
                 n_pairs += 1
                 if value > best:
                     best = value
-                    if best > base:
+                    if adaptive and best > base:
                         threshold = max(threshold, base + 0.5 * (best - base))
+            if status != COMPLETE:
+                break
+        if status != COMPLETE:
+            break
     return (status, best, pairs_f[:n_pairs].copy(), pairs_b[:n_pairs].copy(),
             pair_value[:n_pairs].copy())
 

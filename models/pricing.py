@@ -204,7 +204,7 @@ class ClassPricer:
             # (a forced arc may need one, so not at nodes that restrict arcs).
             allowed = allowed & (values > 0.0)
         base = float(offset + threshold)
-        bidirectional = mode == PRICE and self.bidirectional
+        bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
         status, best, risen, out, forward = label_routes(
             travel, self.travel, self.service, values, allowed, restriction.can_end,
@@ -230,7 +230,7 @@ class ClassPricer:
                              backward)
         status, best_j, pairs_f, pairs_b, joined = join_labels(
             travel, self.limit, half, forward, backward, cuts.dual, max(risen, risen_b),
-            base, float(deadline))
+            base, mode != ENUMERATE, int(max_labels), float(deadline))
         zeros_b = np.zeros(out_b.size, dtype=np.int64)
         return Labelling(status, max(best, best_b, best_j),
                          np.concatenate([out, zeros_b, pairs_f]),

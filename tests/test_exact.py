@@ -235,6 +235,50 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
     assert checked > 20
 
 
+@pytest.mark.parametrize("end_point", [False, True])
+def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) -> None:
+    # Enumeration (one-way and bidirectional, limited-memory cuts): exactly the target sets
+    # with a feasible order whose value reaches the threshold, by brute force.
+    from etop.models.branch_price import Problem
+    from etop.models.pricing import Cuts
+    rng = np.random.default_rng(33)
+    listed = 0
+    for trial in range(30):
+        instance = random_tiny_instance(rng, f"tiny-{trial}")
+        if end_point:
+            instance = with_end_point(instance)
+        n = instance.n
+        if n < 3:
+            continue
+        targets = np.arange(1, n + 1)
+        triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))]
+        duals = rng.uniform(0.5, 3.0, 1)
+        memories = [frozenset(triples[0]) | frozenset(int(t) for t in targets
+                                                      if rng.random() < 0.3)]
+        cuts = Cuts.build(n, triples, duals, memories)
+        values = np.concatenate([[0.0], rng.uniform(-1.0, 5.0, n)])
+        threshold = float(rng.uniform(0.0, 6.0))
+        k = instance.speed_classes()[0][1][0]
+        pricer = Problem(instance).pricers[0]
+        truth = set()
+        for size in range(1, n + 1):
+            for route in itertools.permutations(range(1, n + 1), size):
+                if (pricer.reachable[list(route)].all()
+                        and route_time(instance, k, list(route)) <= instance.build_limit
+                        and _route_value(values, route, triples, duals, memories)
+                        >= threshold):
+                    truth.add(frozenset(route))
+        for bidirectional in (False, True):
+            pricer.bidirectional = bidirectional
+            complete, routes = pricer.enumerate(values, 0.0, threshold, cuts=cuts,
+                                                max_labels=10**6)
+            assert complete
+            assert {frozenset(route) for route in routes} == truth, (trial, bidirectional)
+            assert len(routes) == len(truth)
+        listed += len(truth)
+    assert listed > 20
+
+
 def test_bidirectional_pricing_agrees_with_one_way_on_a_chao_instance() -> None:
     # Long routes (Chao's p2.2.k, 19 targets a route may mostly visit): the same best
     # elementary route value both ways under random values and cuts.
