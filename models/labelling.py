@@ -56,6 +56,9 @@ DEADLINE = 2  # stopped at the deadline: the routes found are a subset
 
 #: Labels extended between two looks at the clock (a look costs about a microsecond).
 CLOCK_EVERY = 512
+#: Label pairs the join looks at between two looks at the clock (a look is cheap beside
+#: extending labels, not beside comparing two).
+JOIN_CLOCK_EVERY = 1 << 15
 #: Initial capacity of the label arrays (they double when full).
 INITIAL_LABELS = 4096
 
@@ -88,12 +91,13 @@ def _grow(array, size):
 
 
 @numba.njit(cache=True)
-def _cut_loss(mine, theirs, cut_dual):
+def _cut_loss(mine, theirs, cut_dual, shared=False):
     """The duals of the cuts whose state bit ``mine`` has and ``theirs`` has not: what the
-    first label may still pay that the second will not."""
+    first label may still pay that the second will not. With ``shared``, of the cuts whose
+    bit both have: what a joined route pays beyond its two halves."""
     loss = 0.0
     for w in range(mine.size):
-        extra = mine[w] & ~theirs[w]
+        extra = (mine[w] & theirs[w]) if shared else (mine[w] & ~theirs[w])
         while extra:
             low = extra & (~extra + np.uint64(1))
             bit = 0
@@ -102,6 +106,12 @@ def _cut_loss(mine, theirs, cut_dual):
             loss += cut_dual[w * 64 + bit]
             extra ^= low
     return loss
+
+
+@numba.njit(cache=True, inline="always")
+def _below(value, threshold, adaptive):
+    """Too low to keep: at most the threshold (pricing) or below it (enumeration)."""
+    return value <= threshold if adaptive else value < threshold
 
 
 @numba.njit(cache=True)
@@ -227,7 +237,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
         # The full knapsack bound once per label; its extensions get the cheap ratio bound.
         reach = p + _completion(v, t, lab_mem[a], T_full, service, end_leg, limit, min_end,
                                 order, weight, profit)
-        if (reach <= threshold) if adaptive else (reach < threshold):
+        if _below(reach, threshold, adaptive):
             continue
         for j in range(1, n_vertices):
             if not allowed[j] or _has(lab_mem[a], j):
@@ -249,7 +259,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             b = j - 1
             memory[b >> 6] |= np.uint64(1) << np.uint64(b & 63)
             reach = p2 + max(0.0, limit - t2 - min_end) * best_ratio
-            if (reach <= threshold) if adaptive else (reach < threshold):
+            if _below(reach, threshold, adaptive):
                 continue
             # dominance against the labels at j (dead ones are unlinked on the way)
             dominated = False
@@ -336,7 +346,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             if t2 <= extend_limit:
                 heapq.heappush(heap, (t2, np.int64(count)))
             if can_end[j]:
-                if (p2 > threshold) if adaptive else (p2 >= threshold):
+                if not _below(p2, threshold, adaptive):
                     if n_out >= out.size:
                         out = _grow(out, n_out + 1)
                     out[n_out] = count
@@ -353,35 +363,12 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
              lab_cut[:count], lab_alive[:count]))
 
 
-@numba.njit(cache=True, inline="always")
-def _below(value, threshold, adaptive):
-    """Too low to keep: at most the threshold (pricing) or below it (enumeration)."""
-    return value <= threshold if adaptive else value < threshold
-
-
 @numba.njit(cache=True)
 def _disjoint(a, b):
     overlap = np.uint64(0)
     for w in range(a.size):
         overlap |= a[w] & b[w]
     return overlap == 0
-
-
-@numba.njit(cache=True)
-def _shared_cut_dual(mine, theirs, cut_dual):
-    """The duals of the cuts whose state bit both labels have: a joined route crosses each
-    of them once more than its halves paid for."""
-    loss = 0.0
-    for w in range(mine.size):
-        both = mine[w] & theirs[w]
-        while both:
-            low = both & (~both + np.uint64(1))
-            bit = 0
-            while (np.uint64(1) << np.uint64(bit)) != low:
-                bit += 1
-            loss += cut_dual[w * 64 + bit]
-            both ^= low
-    return loss
 
 
 @numba.njit(cache=True)
@@ -431,10 +418,14 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, ad
     n_pairs = 0
     best = -np.inf
     status = COMPLETE
+    scanned = 0
     for f in range(1, f_last.size):
-        if f % CLOCK_EVERY == 0 and now() >= deadline:
-            status = DEADLINE
-            break
+        if scanned >= JOIN_CLOCK_EVERY:
+            scanned = 0
+            if now() >= deadline:
+                status = DEADLINE
+                break
+        scanned += 1
         tf = f_time[f]
         pf = f_profit[f]
         if not f_alive[f] or tf <= half or _below(pf + top, threshold, adaptive):
@@ -451,10 +442,11 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, ad
             while q >= lo and not _below(pf + best_before[q], threshold, adaptive):
                 b = live[q]
                 q -= 1
+                scanned += 1
                 pb = b_profit[b]
                 if _below(pf + pb, threshold, adaptive) or not _disjoint(f_mem[f], b_mem[b]):
                     continue
-                value = pf + pb - _shared_cut_dual(f_cut[f], b_cut[b], cut_dual)
+                value = pf + pb - _cut_loss(f_cut[f], b_cut[b], cut_dual, True)
                 if _below(value, threshold, adaptive):
                     continue
                 if n_pairs >= max_pairs:

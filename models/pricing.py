@@ -4,7 +4,7 @@ A :class:`ClassPricer` holds what does not change during a solve (the class's le
 service times, reachable targets, end legs, ng-neighbourhoods); :class:`Restriction` is what a
 branch-and-price node changes (targets the class may not visit, forbidden arcs, targets a
 route may not end at). Route values are ``sum_i values[i]`` over the visits, minus the
-class's dual ``offset`` and the duals of the subset-row cuts it crosses twice (see
+class's dual ``offset`` and the duals of the subset-row cuts it pays (see
 :mod:`etop.models.labelling`).
 """
 
@@ -54,12 +54,14 @@ class Cuts:
     """Subset-row cuts in the layout the labelling reads: the cuts of target ``j`` are
     ``index[ptr[j]:ptr[j + 1]]``; ``dual`` by cut (>= 0); ``keep`` (vertex x words of a bitset
     over cuts) the cuts whose memory holds the vertex: a label entering a vertex forgets the
-    state of every other cut."""
+    state of every other cut; ``savable`` (by vertex) the duals of the cuts whose memory
+    lacks the vertex: the most a route saves by entering it."""
 
     ptr: np.ndarray
     index: np.ndarray
     dual: np.ndarray
     keep: np.ndarray
+    savable: np.ndarray  # by vertex: the duals of the cuts whose memory lacks it
 
     @classmethod
     def build(cls, n: int, triples: list[tuple[int, int, int]], dual: np.ndarray,
@@ -74,12 +76,15 @@ class Cuts:
         ptr[1:] = np.cumsum([len(m) for m in members])
         index = np.array([s for m in members for s in m], dtype=np.int64)
         keep = np.zeros((n + 1, len(triples) // 64 + 1), dtype=np.uint64)
+        dual = np.ascontiguousarray(dual, dtype=np.float64)
+        savable = np.zeros(n + 1)
         for s in range(len(triples)):
             bit = np.uint64(1) << np.uint64(s & 63)
             holders = range(1, n + 1) if memories is None else memories[s]
             for target in holders:
                 keep[target, s >> 6] |= bit
-        return cls(ptr, index, np.ascontiguousarray(dual, dtype=np.float64), keep)
+            savable[1:] += np.where(keep[1:, s >> 6] & bit, 0.0, dual[s])
+        return cls(ptr, index, dual, keep, savable)
 
 
 @dataclass(frozen=True)
@@ -200,9 +205,10 @@ class ClassPricer:
         travel = self.travel if restriction.travel is None else restriction.travel
         allowed = restriction.allowed
         if mode != ENUMERATE and restriction.travel is None:
-            # With triangle-inequality times a target of value <= 0 never improves a route
-            # (a forced arc may need one, so not at nodes that restrict arcs).
-            allowed = allowed & (values > 0.0)
+            # With triangle-inequality times a target never improves a route when its value
+            # plus the cut duals entering it may save (one per cut whose memory lacks it) is
+            # at most 0 (a forced arc may need one, so not at nodes that restrict arcs).
+            allowed = allowed & (values + cuts.savable > 0.0)
         base = float(offset + threshold)
         bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
@@ -230,7 +236,8 @@ class ClassPricer:
                              backward)
         status, best_j, pairs_f, pairs_b, joined = join_labels(
             travel, self.limit, half, forward, backward, cuts.dual, max(risen, risen_b),
-            base, mode != ENUMERATE, int(max_labels), float(deadline))
+            base, mode != ENUMERATE,
+            int(max_labels) if mode == ENUMERATE else np.iinfo(np.int64).max, float(deadline))
         zeros_b = np.zeros(out_b.size, dtype=np.int64)
         return Labelling(status, max(best, best_b, best_j),
                          np.concatenate([out, zeros_b, pairs_f]),
@@ -276,7 +283,8 @@ class ClassPricer:
                   restriction: Restriction | None = None, cuts: Cuts | None = None,
                   max_labels: int,
                   deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]]]:
-        """Every elementary route (one order per visited set) with ``value >= threshold``.
+        """Every elementary route set with an order whose ``value >= threshold`` (one such
+        order per set).
         Returns ``(complete, routes)``; ``complete`` is False when the label limit or
         ``deadline`` stopped the search."""
         restriction = restriction or self.unrestricted()

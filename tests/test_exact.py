@@ -207,7 +207,7 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
                                                   if rng.random() < 0.5)
                     for triple in triples]
         cuts = Cuts.build(n, triples, duals, memories)
-        values = np.concatenate([[0.0], rng.uniform(0.0, 6.0, n)])
+        values = np.concatenate([[0.0], rng.uniform(-2.0, 6.0, n)])
         k = instance.speed_classes()[0][1][0]
         pricer = Problem(instance).pricers[0]
         truth = 1e-6
