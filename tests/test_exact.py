@@ -181,6 +181,40 @@ def _route_value(values: np.ndarray, route, triples, duals, memories) -> float:
     return float(values[list(route)].sum() - np.dot(crossings, duals))
 
 
+def _cut_case(rng: np.random.Generator, trial: int, end_point: bool, n_cuts: int,
+              memory_share: float, dual_low: float):
+    """A random tiny instance (None when it has fewer than 3 targets) with the pricer of its
+    first class, one of that class's UAVs, and ``n_cuts`` random limited-memory cuts:
+    ``(instance, pricer, uav, triples, duals, memories, cuts)``."""
+    from etop.models.branch_price import Problem
+    from etop.models.pricing import Cuts
+    instance = random_tiny_instance(rng, f"tiny-{trial}")
+    if end_point:
+        instance = with_end_point(instance)
+    n = instance.n
+    if n < 3:
+        return None
+    targets = np.arange(1, n + 1)
+    triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))
+               for _ in range(n_cuts)]
+    duals = rng.uniform(dual_low, 3.0, n_cuts)
+    memories = [frozenset(triple) | frozenset(int(t) for t in targets
+                                              if rng.random() < memory_share)
+                for triple in triples]
+    cuts = Cuts.build(n, triples, duals, memories)
+    uav = instance.speed_classes()[0][1][0]
+    return instance, Problem(instance).pricers[0], uav, triples, duals, memories, cuts
+
+
+def _feasible_routes(instance: Instance, pricer, uav: int):
+    """Every order of every target subset the pricer's class may serve in time."""
+    for size in range(1, instance.n + 1):
+        for route in itertools.permutations(range(1, instance.n + 1), size):
+            if (pricer.reachable[list(route)].all()
+                    and route_time(instance, uav, list(route)) <= instance.build_limit):
+                yield route
+
+
 @pytest.mark.parametrize("end_point", [False, True])
 def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bool) -> None:
     # Routes grown from both ends to half the time limit and joined: the best elementary
@@ -189,33 +223,16 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
     # (a relaxation), and every route returned fits the time limit and is worth at most the
     # best.
     from etop.models.branch_price import Problem
-    from etop.models.pricing import Cuts
     rng = np.random.default_rng(31)
     checked = 0
     for trial in range(40):
-        instance = random_tiny_instance(rng, f"tiny-{trial}")
-        if end_point:
-            instance = with_end_point(instance)
-        n = instance.n
-        if n < 3:
+        case = _cut_case(rng, trial, end_point, n_cuts=2, memory_share=0.5, dual_low=0.0)
+        if case is None:
             continue
-        targets = np.arange(1, n + 1)
-        triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))
-                   for _ in range(2)]
-        duals = rng.uniform(0.0, 3.0, len(triples))
-        memories = [frozenset(triple) | frozenset(int(t) for t in targets
-                                                  if rng.random() < 0.5)
-                    for triple in triples]
-        cuts = Cuts.build(n, triples, duals, memories)
-        values = np.concatenate([[0.0], rng.uniform(-2.0, 6.0, n)])
-        k = instance.speed_classes()[0][1][0]
-        pricer = Problem(instance).pricers[0]
-        truth = 1e-6
-        for size in range(1, n + 1):
-            for route in itertools.permutations(range(1, n + 1), size):
-                if (pricer.reachable[list(route)].all()
-                        and route_time(instance, k, list(route)) <= instance.build_limit):
-                    truth = max(truth, _route_value(values, route, triples, duals, memories))
+        instance, pricer, k, triples, duals, memories, cuts = case
+        values = np.concatenate([[0.0], rng.uniform(-2.0, 6.0, instance.n)])
+        truth = max([1e-6] + [_route_value(values, route, triples, duals, memories)
+                              for route in _feasible_routes(instance, pricer, k)])
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
             for memory, exact_value in ((pricer.elementary, True), (pricer.ng, False)):
@@ -239,35 +256,17 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
 def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) -> None:
     # Enumeration (one-way and bidirectional, limited-memory cuts): exactly the target sets
     # with a feasible order whose value reaches the threshold, by brute force.
-    from etop.models.branch_price import Problem
-    from etop.models.pricing import Cuts
     rng = np.random.default_rng(33)
     listed = 0
     for trial in range(30):
-        instance = random_tiny_instance(rng, f"tiny-{trial}")
-        if end_point:
-            instance = with_end_point(instance)
-        n = instance.n
-        if n < 3:
+        case = _cut_case(rng, trial, end_point, n_cuts=1, memory_share=0.3, dual_low=0.5)
+        if case is None:
             continue
-        targets = np.arange(1, n + 1)
-        triples = [tuple(int(t) for t in rng.choice(targets, 3, replace=False))]
-        duals = rng.uniform(0.5, 3.0, 1)
-        memories = [frozenset(triples[0]) | frozenset(int(t) for t in targets
-                                                      if rng.random() < 0.3)]
-        cuts = Cuts.build(n, triples, duals, memories)
-        values = np.concatenate([[0.0], rng.uniform(-1.0, 5.0, n)])
+        instance, pricer, k, triples, duals, memories, cuts = case
+        values = np.concatenate([[0.0], rng.uniform(-1.0, 5.0, instance.n)])
         threshold = float(rng.uniform(0.0, 6.0))
-        k = instance.speed_classes()[0][1][0]
-        pricer = Problem(instance).pricers[0]
-        truth = set()
-        for size in range(1, n + 1):
-            for route in itertools.permutations(range(1, n + 1), size):
-                if (pricer.reachable[list(route)].all()
-                        and route_time(instance, k, list(route)) <= instance.build_limit
-                        and _route_value(values, route, triples, duals, memories)
-                        >= threshold):
-                    truth.add(frozenset(route))
+        truth = {frozenset(route) for route in _feasible_routes(instance, pricer, k)
+                 if _route_value(values, route, triples, duals, memories) >= threshold}
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
             complete, routes = pricer.enumerate(values, 0.0, threshold, cuts=cuts,
