@@ -486,12 +486,13 @@ def trace_pairs(pairs_f, pairs_b, f_last, f_parent, b_last, b_parent):
     ``(offsets, flat)``, target ids in visiting order: the forward label's prefix, then the
     backward label's suffix (a backward label's parent is the vertex after it)."""
     offsets = np.zeros(pairs_f.size + 1, dtype=np.int64)
+    prefix = np.empty(pairs_f.size, dtype=np.int64)
     for r in range(pairs_f.size):
-        offsets[r + 1] = (offsets[r] + _depth(pairs_f[r], f_parent)
-                          + _depth(pairs_b[r], b_parent))
+        prefix[r] = _depth(pairs_f[r], f_parent)
+        offsets[r + 1] = offsets[r] + prefix[r] + _depth(pairs_b[r], b_parent)
     flat = np.empty(offsets[-1], dtype=np.int64)
     for r in range(pairs_f.size):
-        split = offsets[r] + _depth(pairs_f[r], f_parent)
+        split = offsets[r] + prefix[r]
         a = pairs_f[r]
         pos = split - 1
         while a > 0:

@@ -61,7 +61,7 @@ class Cuts:
     index: np.ndarray
     dual: np.ndarray
     keep: np.ndarray
-    savable: np.ndarray  # by vertex: the duals of the cuts whose memory lacks it
+    savable: np.ndarray
 
     @classmethod
     def build(cls, n: int, triples: list[tuple[int, int, int]], dual: np.ndarray,
@@ -212,10 +212,15 @@ class ClassPricer:
         base = float(offset + threshold)
         bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
-        status, best, risen, out, forward = label_routes(
-            travel, self.travel, self.service, values, allowed, restriction.can_end,
-            self.end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index, cuts.dual,
-            cuts.keep, cuts.dual.size, base, mode, int(max_labels), float(deadline), half)
+
+        def grow(graph, graph_full, can_end, end_leg, entry_threshold, extend_limit):
+            return label_routes(graph, graph_full, self.service, values, allowed, can_end,
+                                end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index,
+                                cuts.dual, cuts.keep, cuts.dual.size, entry_threshold, mode,
+                                int(max_labels), float(deadline), extend_limit)
+
+        status, best, risen, out, forward = grow(travel, self.travel, restriction.can_end,
+                                                 self.end_leg, base, half)
         none = np.zeros(out.size, dtype=np.int64)
         result = Labelling(status, best, out, none, forward[3][out], forward, forward)
         if not bidirectional or status != COMPLETE:
@@ -223,14 +228,15 @@ class ClassPricer:
         # The second half: suffixes grown from the end on the reversed graph, whose root's
         # legs are the last legs (to the end point, or 0 where a route may stop) and whose
         # "last legs" are the legs from the depot.
-        reverse = travel.T.copy()
-        reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
-        reverse[0, 0] = np.inf
-        status, best_b, risen_b, out_b, backward = label_routes(
-            reverse, self.travel_reversed, self.service, values, allowed,
-            np.isfinite(travel[0]), self.travel[0], self.limit, neighbourhoods, cuts.ptr,
-            cuts.index, cuts.dual, cuts.keep, cuts.dual.size, risen, mode, int(max_labels),
-            float(deadline), self.limit - half)
+        if restriction.travel is None and restriction.can_end.all():
+            reverse = self.travel_reversed  # the node changes no arc: the solve's own copy
+        else:
+            reverse = travel.T.copy()
+            reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
+            reverse[0, 0] = np.inf
+        status, best_b, risen_b, out_b, backward = grow(
+            reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0], risen,
+            self.limit - half)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,
                              backward)
