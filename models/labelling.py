@@ -381,12 +381,14 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, ad
     its time including the last leg to the end point). A pair is a route when the leg
     between them fits (``t_f + T[i, j] + t_b <= limit``) and the memories are disjoint; its
     profit is the halves' profits less the duals of the cuts both halves are half-way
-    through. With ``adaptive`` the threshold rises as in :func:`label_routes` (midpoint
-    between ``base`` and the best join) and pairs above it are kept; without, every pair
-    whose profit reaches it (enumeration), at most ``max_pairs`` (status
-    :data:`LABEL_LIMIT` beyond).
+    through. With ``adaptive`` (pricing) the threshold rises as in :func:`label_routes`
+    (midpoint between ``base`` and the best join) and the ``max_pairs`` most profitable
+    pairs above it are kept; ``best`` is exact either way. Without (enumeration), every pair
+    whose profit reaches the threshold, at most ``max_pairs`` (status :data:`LABEL_LIMIT`
+    beyond).
 
-    Returns ``(status, best, pairs_forward, pairs_backward, values)`` for the pairs kept.
+    Returns ``(status, best, pairs_forward, pairs_backward, values)`` for the pairs kept, in
+    no particular order.
     """
     f_last, _, f_time, f_profit, f_mem, f_cut, f_alive = forward
     b_last, _, b_time, b_profit, b_mem, b_cut, b_alive = backward
@@ -412,10 +414,9 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, ad
     top = -np.inf
     if live.size:
         top = best_before.max()
-    pairs_f = np.empty(256, dtype=np.int64)
-    pairs_b = np.empty(256, dtype=np.int64)
-    pair_value = np.empty(256)
-    n_pairs = 0
+    # the pairs kept, a min-heap on value: with ``adaptive`` the best ``max_pairs``
+    kept = [(0.0, np.int64(0), np.int64(0))]
+    kept.pop()
     best = -np.inf
     status = COMPLETE
     scanned = 0
@@ -449,26 +450,28 @@ def join_labels(T, limit, half, forward, backward, cut_dual, threshold, base, ad
                 value = pf + pb - _cut_loss(f_cut[f], b_cut[b], cut_dual, True)
                 if _below(value, threshold, adaptive):
                     continue
-                if n_pairs >= max_pairs:
-                    status = LABEL_LIMIT
-                    break
-                if n_pairs >= pairs_f.size:
-                    pairs_f, pairs_b = _grow(pairs_f, n_pairs + 1), _grow(pairs_b, n_pairs + 1)
-                    pair_value = _grow(pair_value, n_pairs + 1)
-                pairs_f[n_pairs] = f
-                pairs_b[n_pairs] = b
-                pair_value[n_pairs] = value
-                n_pairs += 1
                 if value > best:
                     best = value
                     if adaptive and best > base:
                         threshold = max(threshold, base + 0.5 * (best - base))
+                if len(kept) < max_pairs:
+                    heapq.heappush(kept, (value, np.int64(f), np.int64(b)))
+                elif not adaptive:
+                    status = LABEL_LIMIT
+                    break
+                elif value > kept[0][0]:
+                    # only the best max_pairs are wanted: the threshold may rise to the
+                    # worst of them (the best value seen is kept apart, so stays exact)
+                    heapq.heapreplace(kept, (value, np.int64(f), np.int64(b)))
+                    threshold = max(threshold, kept[0][0])
             if status != COMPLETE:
                 break
         if status != COMPLETE:
             break
-    return (status, best, pairs_f[:n_pairs].copy(), pairs_b[:n_pairs].copy(),
-            pair_value[:n_pairs].copy())
+    pairs_f = np.array([pair[1] for pair in kept], dtype=np.int64)
+    pairs_b = np.array([pair[2] for pair in kept], dtype=np.int64)
+    values = np.array([pair[0] for pair in kept])
+    return status, best, pairs_f, pairs_b, values
 
 
 @numba.njit(cache=True)

@@ -140,11 +140,14 @@ class ClassPricer:
 
     def __init__(self, travel: np.ndarray, service: np.ndarray, reachable: np.ndarray,
                  limit: float, end_leg: np.ndarray) -> None:
-        self.travel = np.ascontiguousarray(travel, dtype=np.float64)
-        self.service = np.ascontiguousarray(service, dtype=np.float64)
-        self.reachable = np.ascontiguousarray(reachable, dtype=np.bool_)
+        # Own writable copies: the instance's arrays are read-only, and numba compiles the
+        # labelling once per combination of read-only and writable arguments (the
+        # backward pass and arc-restricted nodes pass copies), each taking seconds.
+        self.travel = np.array(travel, dtype=np.float64, order="C")
+        self.service = np.array(service, dtype=np.float64, order="C")
+        self.reachable = np.array(reachable, dtype=np.bool_, order="C")
         self.limit = float(limit)
-        self.end_leg = np.ascontiguousarray(end_leg, dtype=np.float64)
+        self.end_leg = np.array(end_leg, dtype=np.float64, order="C")
         self.n = self.reachable.size - 1
         # the reversed graph of the backward labelling: its root's legs are the last legs
         self.travel_reversed = self.travel.T.copy()
@@ -201,7 +204,9 @@ class ClassPricer:
         return True
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
-               deadline, neighbourhoods) -> Labelling:
+               deadline, neighbourhoods, max_joins) -> Labelling:
+        """One labelling call; ``max_joins`` caps the joined routes: pricing keeps the most
+        profitable ones, enumeration stops incomplete beyond it."""
         travel = self.travel if restriction.travel is None else restriction.travel
         allowed = restriction.allowed
         if mode != ENUMERATE and restriction.travel is None:
@@ -242,8 +247,7 @@ class ClassPricer:
                              backward)
         status, best_j, pairs_f, pairs_b, joined = join_labels(
             travel, self.limit, half, forward, backward, cuts.dual, max(risen, risen_b),
-            base, mode != ENUMERATE,
-            int(max_labels) if mode == ENUMERATE else np.iinfo(np.int64).max, float(deadline))
+            base, mode != ENUMERATE, int(max_joins), float(deadline))
         zeros_b = np.zeros(out_b.size, dtype=np.int64)
         return Labelling(status, max(best, best_b, best_j),
                          np.concatenate([out, zeros_b, pairs_f]),
@@ -270,7 +274,7 @@ class ClassPricer:
         values = np.ascontiguousarray(values, dtype=np.float64)
         labelling = self._label(
             values, offset, eps, restriction, cuts, HEURISTIC if heuristic else PRICE,
-            max_labels, deadline, self.singletons if relaxed else self.ng)
+            max_labels, deadline, self.singletons if relaxed else self.ng, 4 * max_columns)
         routes: list[tuple[int, ...]] = []
         if labelling.profit.size and not relaxed:
             order = np.argsort(-labelling.profit, kind="mergesort")[: 4 * max_columns]
@@ -298,7 +302,7 @@ class ClassPricer:
         values = np.ascontiguousarray(values, dtype=np.float64)
         labelling = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
-            self.elementary)
+            self.elementary, max_labels)
         if labelling.status != COMPLETE:
             return False, []
         routes: dict[frozenset[int], tuple[int, ...]] = {}
