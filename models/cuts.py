@@ -17,7 +17,7 @@ import itertools
 
 import numpy as np
 
-from .master import Column, cut_coefficient
+from .master import Column
 
 #: A cut is added when its left side exceeds 1 by more than this.
 MIN_VIOLATION = 0.05
@@ -34,27 +34,28 @@ def violated_cuts(columns: list[Column], z: np.ndarray, *, limit: int,
         return []
     targets = sorted({t for p in fractional for t in columns[p][1]})
     position = {t: a for a, t in enumerate(targets)}
-    incidence = np.zeros((len(fractional), len(targets)))
+    visits = np.zeros((len(fractional), len(targets)))  # by fractional route and target
     for row, p in enumerate(fractional):
-        for t in set(columns[p][1]):
-            incidence[row, position[t]] = 1.0
+        for t in columns[p][1]:
+            visits[row, position[t]] += 1.0
     weights = z[fractional]
-    pairs = incidence.T @ (incidence * weights[:, None])
+    served = (visits > 0).astype(np.float64)
+    pairs = served.T @ (served * weights[:, None])
     found: list[tuple[float, tuple[int, int, int]]] = []
     for a, b in itertools.combinations(range(len(targets)), 2):
         if pairs[a, b] <= MIN_VIOLATION:
             continue
-        for c in range(b + 1, len(targets)):
-            if pairs[a, b] + pairs[a, c] + pairs[b, c] <= 1 + MIN_VIOLATION:
-                continue
-            triple = (targets[a], targets[b], targets[c])
-            if triple in known:
-                continue
-            lhs = sum(weights[row] * cut_coefficient(columns[p][1], triple)
-                      for row, p in enumerate(fractional))
-            if lhs > 1 + MIN_VIOLATION:
-                found.append((lhs, triple))
-    found.sort(key=lambda item: -item[0])
+        third = np.arange(b + 1, len(targets))
+        third = third[pairs[a, b] + pairs[a, third] + pairs[b, third] > 1 + MIN_VIOLATION]
+        if not third.size:
+            continue
+        # the left sides of the cuts on (a, b, c) for every candidate c, by full memory
+        lhs = weights @ np.floor((visits[:, [a]] + visits[:, [b]] + visits[:, third]) / 2)
+        for c, value in zip(third, lhs, strict=True):
+            triple = (targets[a], targets[b], targets[int(c)])
+            if value > 1 + MIN_VIOLATION and triple not in known:
+                found.append((float(value), triple))
+    found.sort(key=lambda item: (-round(item[0], 9), item[1]))  # ties: by triple
     return [(triple, _memory(triple, [columns[p][1] for p in fractional]))
             for _, triple in found[:limit]]
 
