@@ -39,7 +39,7 @@ from etop.plan import Plan
 
 from .branching import FRACTIONAL, Node, branch
 from .cuts import violated_cuts
-from .master import Column, LPSolution, RouteMaster
+from .master import Column, Duals, LPSolution, RouteMaster
 from .pricing import ClassPricer, Cuts
 
 PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
@@ -47,6 +47,8 @@ BOUND_EPS = 1e-6  # slack on LP values read back from HiGHS
 #: Column generation prices exactly at least every this many rounds: the Lagrangian bound
 #: it gives keeps a valid bound coming while the LP is still far from converged.
 EXACT_PRICING_EVERY = 10
+#: ... at the root every this many: there each exact round also moves the smoothing center.
+ROOT_EXACT_PRICING_EVERY = 3
 #: With a time limit, one exact pricing call gets at most this share of the time left (at
 #: least EXACT_CALL_SECONDS); one that runs over is replaced by the relaxed pricing's bound.
 EXACT_CALL_SHARE = 0.25
@@ -76,6 +78,9 @@ ROOT_ENUMERATION_LABELS = 1_000_000
 COLUMN_MIP_EVERY = 50
 COLUMN_MIP_SECONDS = 2.0
 COLUMN_MIP_NODES = 500
+#: Dual smoothing at the root: pricing's prices are this share of the best Lagrangian
+#: bound's prices plus the rest of the LP's duals (0: the LP's duals alone).
+SMOOTHING = 0.5
 
 
 class Clock:
@@ -166,6 +171,19 @@ class Incumbent:
 
 
 @dataclass
+class Pricing:
+    """One pricing round at ``duals``: the routes found (class, route), whether every class
+    was priced ``exact``ly and ``bounded`` (exactly or by the relaxed pricing), and by
+    class ``gains``, an upper bound on every route's reduced profit where bounded."""
+
+    duals: Duals
+    routes: list[Column]
+    exact: bool
+    bounded: bool
+    gains: np.ndarray
+
+
+@dataclass
 class NodeResult:
     """What column generation found at a node: ``bound`` valid for the node, ``lp`` the last
     LP optimum; ``converged`` when the LP optimum is proven (exact pricing found nothing),
@@ -179,8 +197,8 @@ class NodeResult:
 def search_stats() -> dict:
     """The search's figures for ``Result.stats``, before any search."""
     return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
-            "root_bound": None, "max_depth": 0, "ng_growth_rounds": 0, "branch_class": 0,
-            "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
+            "root_bound": None, "max_depth": 0, "mispricings": 0, "ng_growth_rounds": 0,
+            "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
 
 
 @dataclass(frozen=True)
@@ -241,19 +259,56 @@ class BranchAndPrice:
             return value + BOUND_EPS
         return self.unit * math.floor((value + BOUND_EPS) / self.unit)
 
-    def _values(self, lp: LPSolution) -> np.ndarray:
-        return np.concatenate([[0.0], self.problem.rewards - lp.pi])
+    def _values(self, duals: Duals) -> np.ndarray:
+        return np.concatenate([[0.0], self.problem.rewards - duals.pi])
 
-    def _cut_view(self, lp: LPSolution) -> Cuts:
-        # A cut whose dual is zero changes no route's value: the labelling skips it.
-        active = np.flatnonzero(lp.sigma > BOUND_EPS)
+    def _cut_view(self, duals: Duals) -> Cuts:
+        # A cut whose price is zero changes no route's value: the labelling skips it.
+        active = np.flatnonzero(duals.sigma > BOUND_EPS)
         return Cuts.build(self.problem.instance.n, [self.master.triples[s] for s in active],
-                          lp.sigma[active], [self.master.cut_memory[s] for s in active])
+                          duals.sigma[active], [self.master.cut_memory[s] for s in active])
 
     # ---- column generation ---------------------------------------------------------------
+    def price(self, node: Node, restrictions: Sequence, duals: Duals, heuristic: bool,
+              deadline: float, call_deadline: float) -> Pricing:
+        """Price every class the node allows at ``duals``; an exact call stops at
+        ``call_deadline`` and is then replaced by the relaxed pricing's bound (until
+        ``deadline``)."""
+        values = self._values(duals)
+        cuts = self._cut_view(duals)
+        result = Pricing(duals, [], True, True, np.zeros(len(self.problem.pricers)))
+        for c, pricer in enumerate(self.problem.pricers):
+            if node.class_upper[c] < 0.5:  # the node allows the class no route
+                continue
+            found_exact, gain, routes = pricer.price(
+                values, duals.mu[c], eps=PRICING_EPS, restriction=restrictions[c], cuts=cuts,
+                heuristic=heuristic,
+                max_labels=HEURISTIC_LABELS if heuristic else self.settings.max_labels,
+                max_columns=self.settings.columns_per_class,
+                deadline=min(deadline, call_deadline))
+            # (every priced route obeys the node: the restriction is the node's graph)
+            result.routes.extend((c, route) for route in routes)
+            if not heuristic and not found_exact:
+                found_bound, gain, _ = pricer.price(
+                    values, duals.mu[c], eps=PRICING_EPS, restriction=restrictions[c],
+                    cuts=cuts, relaxed=True, max_labels=self.settings.max_labels,
+                    max_columns=1, deadline=deadline)
+                result.bounded &= found_bound
+            result.exact &= found_exact and not heuristic
+            result.gains[c] = gain
+        return result
+
     def column_generation(self, node: Node, deadline: float = math.inf) -> NodeResult | None:
         """Solve the node's LP; None when the clock, ``deadline`` (a ``perf_counter`` value)
-        or a label limit stopped the pricing."""
+        or a label limit stopped the pricing.
+
+        At the root, pricing is stabilised by smoothing (Wentges 1997): it prices at
+        ``SMOOTHING x center + (1 - SMOOTHING) x the LP's duals``, the center being the
+        prices of the best Lagrangian bound so far; when that finds no route improving the
+        LP (a mispricing) the round prices again at the LP's duals. Column generation ends when
+        exact pricing at the LP's duals finds nothing, or when the best Lagrangian bound
+        meets the LP value. (At other nodes smoothing made the trees slower: the parent's
+        columns leave their LPs close to optimal, and mispricings double the pricing.)"""
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
@@ -261,20 +316,22 @@ class BranchAndPrice:
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
         self.node_bound = bound = node.bound
+        center: Duals | None = None  # the prices of the best Lagrangian bound so far
+        center_bound = math.inf
+        # routes priced below PRICING_EPS may still improve the LP by that much
+        slack = PRICING_EPS * float(node.class_upper.sum()) + BOUND_EPS
         since_exact = 0  # heuristic rounds since the last exact one
+        root = node.depth == 0
+        smoothing = SMOOTHING if root else 0.0
+        exact_every = ROOT_EXACT_PRICING_EVERY if root else EXACT_PRICING_EVERY
         while True:
-            heuristic = since_exact < EXACT_PRICING_EVERY
+            heuristic = since_exact < exact_every
             if time.perf_counter() >= deadline:
                 return None
             self.stats["cg_iterations"] += 1
             lp = master.solve(None if math.isinf(deadline) else deadline - time.perf_counter())
             if lp is None:
                 return None
-            values = self._values(lp)
-            cuts = self._cut_view(lp)
-            added = 0
-            exact = bounded = True  # every class priced exactly / every class bounded
-            best_gain = np.zeros(len(problem.pricers))
             # With a time limit one exact call may not take all of it: a relaxed pricing
             # still bounds the class when it runs over.
             call_deadline = deadline
@@ -282,43 +339,42 @@ class BranchAndPrice:
                 left = deadline - time.perf_counter()
                 call_deadline = time.perf_counter() + max(EXACT_CALL_SECONDS,
                                                           EXACT_CALL_SHARE * left)
-            for c, pricer in enumerate(problem.pricers):
-                if node.class_upper[c] < 0.5:  # the node allows the class no route
-                    continue
-                found_exact, gain, routes = pricer.price(
-                    values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c], cuts=cuts,
-                    heuristic=heuristic,
-                    max_labels=HEURISTIC_LABELS if heuristic else self.settings.max_labels,
-                    max_columns=self.settings.columns_per_class,
-                    deadline=min(deadline, call_deadline))
-                # (every priced route obeys the node: the restriction is the node's graph)
-                added += sum(master.add(c, route) for route in routes)
-                if not heuristic and not found_exact:
-                    found_bound, gain, _ = pricer.price(
-                        values, lp.mu[c], eps=PRICING_EPS, restriction=restrictions[c],
-                        cuts=cuts, relaxed=True, max_labels=self.settings.max_labels,
-                        max_columns=1, deadline=deadline)
-                    bounded &= found_bound
-                exact &= found_exact
-                best_gain[c] = gain
+            rmp = lp.duals
+            points = [rmp]  # the second after a mispricing
+            if center is not None and smoothing:
+                points.insert(0, center.toward(rmp, smoothing))
+            for point in points:
+                at_lp = point is rmp
+                priced = self.price(node, restrictions, point, heuristic, deadline,
+                                    call_deadline)
+                # new routes that improve the LP (a known one cannot: the LP is optimal)
+                improving = sum(master.reduced_profit(c, route, rmp) > PRICING_EPS
+                                for c, route in priced.routes if master.add(c, route))
+                if priced.bounded and not heuristic:
+                    lagrangian = master.lagrangian_bound(point, priced.gains)
+                    if lagrangian < center_bound:
+                        center, center_bound = point, lagrangian
+                    self.node_bound = bound = min(bound, lagrangian + BOUND_EPS)
+                if improving or time.perf_counter() >= deadline:
+                    break
+                self.stats["mispricings"] += not at_lp
             since_exact = since_exact + 1 if heuristic else 0
-            if heuristic and not added:
-                since_exact = EXACT_PRICING_EVERY
-                continue
-            if bounded and not heuristic:
-                lagrangian = lp.value + float((node.class_upper
-                                               * np.maximum(0.0, best_gain)).sum())
-                self.node_bound = bound = min(bound, lagrangian + BOUND_EPS)
-                if self.rounded(bound) < self.cutoff():
-                    return NodeResult(bound, lp, False)
-            if not added:
-                if not exact:  # a label limit or the deadline stopped the exact pricing
-                    if bounded and time.perf_counter() < deadline:
-                        continue  # the relaxed bound holds; try the exact pricing again
-                    return None
-                # routes priced below PRICING_EPS may still improve the LP by that much
-                slack = PRICING_EPS * float(node.class_upper.sum()) + BOUND_EPS
+            if self.rounded(bound) < self.cutoff():
+                return NodeResult(bound, lp, False)
+            if center_bound <= lp.value + slack:  # the LP optimum is proven
                 return NodeResult(min(bound, lp.value + slack), lp, True)
+            if improving:
+                continue
+            if not at_lp:
+                return None  # the deadline came before the LP's duals were priced
+            if heuristic:
+                since_exact = exact_every
+                continue
+            if not priced.exact:  # a label limit or the deadline stopped the exact pricing
+                if priced.bounded and time.perf_counter() < deadline:
+                    continue  # the relaxed bound holds; try the exact pricing again
+                return None
+            return NodeResult(min(bound, lp.value + slack), lp, True)
 
     # ---- root-only strengthening ----------------------------------------------------------
     def grow_ng(self, lp: LPSolution) -> bool:
@@ -452,8 +508,8 @@ class BranchAndPrice:
         lp = result.lp
         threshold = (self.cutoff() - lp.value - PRICING_EPS * self.problem.instance.num_uavs
                      - BOUND_EPS)
-        values = self._values(lp)
-        cuts = self._cut_view(lp)
+        values = self._values(lp.duals)
+        cuts = self._cut_view(lp.duals)
         pool: list[Column] = []
         for c, pricer in enumerate(self.problem.pricers):
             restriction = node.restriction(c, pricer.reachable, pricer.travel)

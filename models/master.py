@@ -24,6 +24,23 @@ from etop.packing import INF, Column, packing_model
 
 
 @dataclass(frozen=True)
+class Duals:
+    """Row prices of the master (HiGHS' signs, as in :class:`LPSolution`): ``pi`` by target
+    id - 1, ``mu`` by class, ``sigma`` by cut. Any such vector, not only an LP optimum's,
+    gives a Lagrangian bound (:meth:`RouteMaster.lagrangian_bound`)."""
+
+    pi: np.ndarray
+    mu: np.ndarray
+    sigma: np.ndarray
+
+    def toward(self, other: Duals, weight: float) -> Duals:
+        """``weight * self + (1 - weight) * other``."""
+        return Duals(weight * self.pi + (1.0 - weight) * other.pi,
+                     weight * self.mu + (1.0 - weight) * other.mu,
+                     weight * self.sigma + (1.0 - weight) * other.sigma)
+
+
+@dataclass(frozen=True)
 class LPSolution:
     """A master LP optimum: ``value``; duals ``pi`` by target id - 1, ``mu`` by class,
     ``sigma`` by cut (HiGHS' signs: a route's reduced profit is its reward minus
@@ -35,6 +52,10 @@ class LPSolution:
     sigma: np.ndarray
     z: np.ndarray
     artificial: float
+
+    @property
+    def duals(self) -> Duals:
+        return Duals(self.pi, self.mu, self.sigma)
 
 
 def cut_coefficient(route: Sequence[int], triple: Sequence[int],
@@ -71,6 +92,9 @@ class RouteMaster:
                            rows, np.arange(rows, dtype=np.int32),
                            np.arange(rows, dtype=np.int32), np.ones(rows))
         self._artificials = rows
+        # the target and class rows' bounds, for the Lagrangian bound
+        self._row_lower = np.zeros(rows)
+        self._row_upper = np.concatenate([np.ones(self.n), np.asarray(self.copies, float)])
         self.columns: list[Column] = []
         self.elementary: list[bool] = []
         self.retired: list[bool] = []  # columns switched off at every node
@@ -129,7 +153,32 @@ class RouteMaster:
         rows = self.n + self.classes
         lower = np.concatenate([target_lower, class_lower]).astype(np.float64)
         upper = np.concatenate([np.ones(self.n), class_upper]).astype(np.float64)
+        self._row_lower, self._row_upper = lower, upper
         self.model.changeRowsBounds(rows, np.arange(rows, dtype=np.int32), lower, upper)
+
+    def reduced_profit(self, cls: int, route: Sequence[int], duals: Duals) -> float:
+        """A route's reward minus its rows' prices at ``duals``."""
+        value = -float(duals.mu[cls])
+        for target in route:
+            value += self.rewards[target - 1] - duals.pi[target - 1]
+        for s, triple in enumerate(self.triples):
+            coefficient = cut_coefficient(route, triple, self.cut_memory[s])
+            if coefficient:
+                value -= coefficient * duals.sigma[s]
+        return value
+
+    def lagrangian_bound(self, duals: Duals, best_gains: np.ndarray) -> float:
+        """An upper bound on the node's LP over every route, from any ``duals`` whose cut
+        prices are >= 0 and ``best_gains[c]``, an upper bound on the reduced profit of every
+        route of class ``c`` at ``duals``: relaxing all rows but keeping each class's route
+        count at most its upper bound ``u_c`` gives ``sum_r max(y_r l_r, y_r u_r) + sum_S
+        max(0, sigma_S) + sum_c u_c max(0, best_gains[c])``. At an LP optimum's duals the first two
+        terms are the LP value (strong duality)."""
+        prices = np.concatenate([duals.pi, duals.mu])
+        rows = np.maximum(prices * self._row_lower, prices * self._row_upper).sum()
+        upper = self._row_upper[self.n:]
+        return float(rows + np.maximum(duals.sigma, 0.0).sum()
+                     + (upper * np.maximum(0.0, best_gains)).sum())
 
     def set_columns(self, enabled: np.ndarray) -> None:
         """Column upper bounds of a node: ``inf`` where ``enabled`` and not retired, 0

@@ -85,6 +85,45 @@ def test_column_generation_lp_equals_the_lp_over_all_routes(seed: int) -> None:
     assert result.stats["lp_bound"] == pytest.approx(_all_routes_lp(instance), abs=1e-5)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_lagrangian_bound_holds_at_any_prices(seed: int) -> None:
+    # Smoothed pricing bounds the LP from prices that are no LP optimum: the bound must hold
+    # at any prices (negative target prices included), and equal the LP value at the LP's
+    # own duals.
+    from etop.models.master import Duals, RouteMaster
+    instance = etop.generate("small", seed, num_uavs=3, num_targets=8, map_size=1600)
+    n, classes = instance.n, instance.speed_classes()
+    master = RouteMaster(np.asarray(instance.reward, dtype=np.float64),
+                         [len(uavs) for _, uavs in classes])
+    for c, (_, uavs) in enumerate(classes):
+        times, _ = _fastest_orders(instance, uavs[0])
+        for mask in range(1, 1 << n):
+            if times[mask] <= instance.build_limit:
+                master.add(c, tuple(t + 1 for t in range(n) if mask >> t & 1))
+    lp = master.solve()
+    optimum = _all_routes_lp(instance)
+    assert lp.value == pytest.approx(optimum, abs=1e-6)
+
+    def gains(duals: Duals) -> np.ndarray:
+        best = np.full(len(classes), -np.inf)
+        for c, route in master.columns:
+            best[c] = max(best[c], master.reduced_profit(c, route, duals))
+        return best
+
+    assert master.lagrangian_bound(lp.duals, gains(lp.duals)) == pytest.approx(optimum,
+                                                                               abs=1e-6)
+    rng = np.random.default_rng(seed)
+    top = float(instance.reward.max())
+    bounds = []
+    for _ in range(40):
+        prices = Duals(rng.uniform(-2.0, top, n), rng.uniform(-5.0, top, len(classes)),
+                       np.zeros(0))
+        prices = prices.toward(lp.duals, rng.random())
+        bounds.append(master.lagrangian_bound(prices, gains(prices)))
+    assert min(bounds) >= optimum - 1e-6
+    assert max(bounds) > optimum + 1.0  # prices away from the optimum bound it loosely
+
+
 def _small(name: str) -> Instance:
     return etop.suite_instance(name)
 
