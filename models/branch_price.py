@@ -76,6 +76,8 @@ ROOT_ENUMERATION_LABELS = 1_000_000
 #: nodes, for at most this many seconds (with a time limit) or HiGHS nodes (without one, so
 #: that the solver stays deterministic).
 COLUMN_MIP_EVERY = 50
+#: ... and, with a time limit, when this many seconds passed since the last one.
+COLUMN_MIP_INTERVAL = 5.0
 COLUMN_MIP_SECONDS = 2.0
 COLUMN_MIP_NODES = 500
 #: Dual smoothing at the root: pricing's prices are this share of the best Lagrangian
@@ -236,6 +238,7 @@ class BranchAndPrice:
         self.node_bound = math.inf  # the best bound column generation found for its node
         self.root_enumerated = False  # the root's enumeration closed the tree
         self.failed_enumeration_gap = math.inf
+        self.last_column_mip = math.inf if clock.limit is None else 0.0
 
     # ---- helpers ---------------------------------------------------------------------------
     def add_plan_columns(self, plan: Plan) -> None:
@@ -476,6 +479,8 @@ class BranchAndPrice:
         """The set-packing MIP over the elementary columns generated so far."""
         if self.clock.expired():
             return
+        if self.clock.limit is not None:  # (without one the solver stays deterministic)
+            self.last_column_mip = self.clock.elapsed()
         self.pack([column for column, elementary in zip(self.master.columns,
                                                          self.master.elementary, strict=True)
                    if elementary])
@@ -605,7 +610,8 @@ class BranchAndPrice:
             if self.incumbent.reward < self.rounded(result.lp.value) - 1e-9:
                 plan = None  # the evaluator refused it: branch on
 
-        if is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0:
+        if (is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0
+                or self.clock.elapsed() >= self.last_column_mip + COLUMN_MIP_INTERVAL):
             self.column_mip()
             self.clock.phase("column_mip")
         if (is_root and self.polish is not None and result.converged and plan is None
