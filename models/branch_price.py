@@ -5,8 +5,9 @@ Parts, each in its own module: the master LP (:mod:`.master`), the ng-route pric
 decisions (:mod:`.branching`). This module ties them together:
 
 * :meth:`BranchAndPrice.column_generation` solves a node's LP: heuristic pricing first, exact
-  pricing to prove the LP optimum; after every exact round the Lagrangian bound
-  ``z_RMP + sum_c upper_c max(0, best reduced profit of c)`` may prune the node early.
+  pricing to prove the LP optimum; after every exact round the Lagrangian bound at the
+  prices it used (:meth:`.master.RouteMaster.lagrangian_bound`) may prune the node early.
+  At the root the prices are smoothed towards those of the best bound so far.
 * At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods (for
   the rest of the solve) and violated subset-row cuts are added, both followed by more
   column generation.
@@ -174,11 +175,10 @@ class Incumbent:
 
 @dataclass
 class Pricing:
-    """One pricing round at ``duals``: the routes found (class, route), whether every class
+    """One pricing round: the routes found (class, route), whether every class
     was priced ``exact``ly and ``bounded`` (exactly or by the relaxed pricing), and by
     class ``gains``, an upper bound on every route's reduced profit where bounded."""
 
-    duals: Duals
     routes: list[Column]
     exact: bool
     bounded: bool
@@ -188,12 +188,18 @@ class Pricing:
 @dataclass
 class NodeResult:
     """What column generation found at a node: ``bound`` valid for the node, ``lp`` the last
-    LP optimum; ``converged`` when the LP optimum is proven (exact pricing found nothing),
-    False when the Lagrangian bound pruned the node first."""
+    LP optimum; ``converged`` when the LP optimum is proven, False when the Lagrangian bound
+    pruned the node first. A converged result has ``prices`` at which every route's reduced
+    profit is bounded so that the Lagrangian bound is at most ``price_bound``: the LP's duals
+    when exact pricing found nothing there, or the smoothing center when its bound met the
+    LP value (enumeration needs such prices; the LP's own duals may then still price some
+    route positively)."""
 
     bound: float
     lp: LPSolution
     converged: bool
+    prices: Duals | None = None
+    price_bound: float = math.inf
 
 
 def search_stats() -> dict:
@@ -279,7 +285,7 @@ class BranchAndPrice:
         ``deadline``)."""
         values = self._values(duals)
         cuts = self._cut_view(duals)
-        result = Pricing(duals, [], True, True, np.zeros(len(self.problem.pricers)))
+        result = Pricing([], True, True, np.zeros(len(self.problem.pricers)))
         for c, pricer in enumerate(self.problem.pricers):
             if node.class_upper[c] < 0.5:  # the node allows the class no route
                 continue
@@ -335,22 +341,24 @@ class BranchAndPrice:
             lp = master.solve(None if math.isinf(deadline) else deadline - time.perf_counter())
             if lp is None:
                 return None
-            # With a time limit one exact call may not take all of it: a relaxed pricing
-            # still bounds the class when it runs over.
-            call_deadline = deadline
-            if not heuristic and math.isfinite(deadline):
-                left = deadline - time.perf_counter()
-                call_deadline = time.perf_counter() + max(EXACT_CALL_SECONDS,
-                                                          EXACT_CALL_SHARE * left)
             rmp = lp.duals
             points = [rmp]  # the second after a mispricing
             if center is not None and smoothing:
                 points.insert(0, center.toward(rmp, smoothing))
             for point in points:
                 at_lp = point is rmp
+                # With a time limit one exact call may not take all of it: a relaxed pricing
+                # still bounds the class when it runs over.
+                call_deadline = deadline
+                if not heuristic and math.isfinite(deadline):
+                    left = deadline - time.perf_counter()
+                    call_deadline = time.perf_counter() + max(EXACT_CALL_SECONDS,
+                                                              EXACT_CALL_SHARE * left)
                 priced = self.price(node, restrictions, point, heuristic, deadline,
                                     call_deadline)
-                # new routes that improve the LP (a known one cannot: the LP is optimal)
+                # New routes that improve the LP. A known one cannot: the LP is optimal over
+                # the node's enabled columns, and pricing obeys the node and the grown
+                # neighbourhoods, so it never returns a disabled or retired column.
                 improving = sum(master.reduced_profit(c, route, rmp) > PRICING_EPS
                                 for c, route in priced.routes if master.add(c, route))
                 if priced.bounded and not heuristic:
@@ -365,7 +373,8 @@ class BranchAndPrice:
             if self.rounded(bound) < self.cutoff():
                 return NodeResult(bound, lp, False)
             if center_bound <= lp.value + slack:  # the LP optimum is proven
-                return NodeResult(min(bound, lp.value + slack), lp, True)
+                return NodeResult(min(bound, lp.value + slack), lp, True, center,
+                                  center_bound + BOUND_EPS)
             if improving:
                 continue
             if not at_lp:
@@ -374,10 +383,11 @@ class BranchAndPrice:
                 since_exact = exact_every
                 continue
             if not priced.exact:  # a label limit or the deadline stopped the exact pricing
-                if priced.bounded and time.perf_counter() < deadline:
-                    continue  # the relaxed bound holds; try the exact pricing again
-                return None
-            return NodeResult(min(bound, lp.value + slack), lp, True)
+                now = time.perf_counter()
+                if priced.bounded and call_deadline <= now < deadline:
+                    continue  # the relaxed bound holds; the call's budget ran out: try again
+                return None  # (a label limit would stop the same call again)
+            return NodeResult(min(bound, lp.value + slack), lp, True, rmp, lp.value + slack)
 
     # ---- root-only strengthening ----------------------------------------------------------
     def grow_ng(self, lp: LPSolution) -> bool:
@@ -479,11 +489,11 @@ class BranchAndPrice:
         """The set-packing MIP over the elementary columns generated so far."""
         if self.clock.expired():
             return
-        if self.clock.limit is not None:  # (without one the solver stays deterministic)
-            self.last_column_mip = self.clock.elapsed()
         self.pack([column for column, elementary in zip(self.master.columns,
                                                          self.master.elementary, strict=True)
                    if elementary])
+        if self.clock.limit is not None:  # (without one the solver stays deterministic)
+            self.last_column_mip = self.clock.elapsed()
 
     def pack(self, columns: list[Column]) -> None:
         """Offer the plan of a set-packing MIP over ``columns``, run as a heuristic (at most
@@ -510,15 +520,17 @@ class BranchAndPrice:
     def enumerate_node(self, node: Node, result: NodeResult, label_cap: int) -> bool | None:
         """Enumerate the routes that could beat the incumbent at ``node`` and pack them: True
         when that closes the node, None when a limit stopped it."""
-        lp = result.lp
-        threshold = (self.cutoff() - lp.value - PRICING_EPS * self.problem.instance.num_uavs
-                     - BOUND_EPS)
-        values = self._values(lp.duals)
-        cuts = self._cut_view(lp.duals)
+        # A route of a plan worth the cutoff has reduced profit at least cutoff - L(y) at any
+        # prices y (L the Lagrangian bound at y: the plan's other routes gain at most the
+        # rest of it).
+        prices = result.prices
+        threshold = self.cutoff() - result.price_bound - BOUND_EPS
+        values = self._values(prices)
+        cuts = self._cut_view(prices)
         pool: list[Column] = []
         for c, pricer in enumerate(self.problem.pricers):
             restriction = node.restriction(c, pricer.reachable, pricer.travel)
-            complete, routes = pricer.enumerate(values, lp.mu[c], threshold,
+            complete, routes = pricer.enumerate(values, prices.mu[c], threshold,
                                                 restriction=restriction, cuts=cuts,
                                                 max_labels=label_cap,
                                                 deadline=self.clock.deadline)
@@ -527,7 +539,7 @@ class BranchAndPrice:
             if not complete or self.clock.expired():
                 return None
         if len(pool) > self.settings.max_enumerated_routes:
-            self.pack_best_routes(pool, values, lp)
+            self.pack_best_routes(pool, values, prices.mu)
             return None
         proven, _, chosen = solve_packing(
             self.problem.rewards, self.problem.copies, pool,
@@ -536,12 +548,12 @@ class BranchAndPrice:
         return proven or None
 
     def pack_best_routes(self, pool: list[Column], values: np.ndarray,
-                         lp: LPSolution) -> None:
+                         mu: np.ndarray) -> None:
         """A primal heuristic for a pool too large to prove anything: the set-packing MIP over
         its ``max_enumerated_routes`` routes of largest reduced profit (cut duals left out)."""
         if self.clock.expired() or not self.settings.max_enumerated_routes:
             return
-        gains = np.array([values[list(route)].sum() - lp.mu[c] for c, route in pool])
+        gains = np.array([values[list(route)].sum() - mu[c] for c, route in pool])
         keep = np.argsort(-gains, kind="mergesort")[: self.settings.max_enumerated_routes]
         self.pack([pool[p] for p in keep])
 
@@ -610,8 +622,10 @@ class BranchAndPrice:
             if self.incumbent.reward < self.rounded(result.lp.value) - 1e-9:
                 plan = None  # the evaluator refused it: branch on
 
+        # (the MIP's model is built outside HiGHS' clock: not too close to the deadline)
         if (is_root or self.stats["nodes"] % COLUMN_MIP_EVERY == 0
-                or self.clock.elapsed() >= self.last_column_mip + COLUMN_MIP_INTERVAL):
+                or (self.clock.elapsed() >= self.last_column_mip + COLUMN_MIP_INTERVAL
+                    and self.clock.remaining() > COLUMN_MIP_SECONDS)):
             self.column_mip()
             self.clock.phase("column_mip")
         if (is_root and self.polish is not None and result.converged and plan is None

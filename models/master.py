@@ -168,12 +168,12 @@ class RouteMaster:
         return value
 
     def lagrangian_bound(self, duals: Duals, best_gains: np.ndarray) -> float:
-        """An upper bound on the node's LP over every route, from any ``duals`` whose cut
-        prices are >= 0 and ``best_gains[c]``, an upper bound on the reduced profit of every
-        route of class ``c`` at ``duals``: relaxing all rows but keeping each class's route
-        count at most its upper bound ``u_c`` gives ``sum_r max(y_r l_r, y_r u_r) + sum_S
-        max(0, sigma_S) + sum_c u_c max(0, best_gains[c])``. At an LP optimum's duals the first two
-        terms are the LP value (strong duality)."""
+        """An upper bound on the node's LP over every route, from any ``duals`` and
+        ``best_gains[c]``, an upper bound on the reduced profit of every route of class ``c``
+        at ``duals``: relaxing all rows but keeping each class's route count at most its
+        upper bound ``u_c`` gives ``sum_r max(y_r l_r, y_r u_r) + sum_S max(0, sigma_S) +
+        sum_c u_c max(0, best_gains[c])`` (a cut row's left side lies in [0, 1]). At an LP
+        optimum's duals the first two terms are the LP value (strong duality)."""
         prices = np.concatenate([duals.pi, duals.mu])
         rows = np.maximum(prices * self._row_lower, prices * self._row_upper).sum()
         upper = self._row_upper[self.n:]
