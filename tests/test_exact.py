@@ -124,6 +124,48 @@ def test_lagrangian_bound_holds_at_any_prices(seed: int) -> None:
     assert max(bounds) > optimum + 1.0  # prices away from the optimum bound it loosely
 
 
+def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
+    # A node whose LP the smoothing center proved is enumerated at the center's prices, not
+    # at the LP's duals: with threshold cutoff - L(prices), every route of a better plan must
+    # be listed whatever the prices, so the packing over them finds the optimum.
+    from etop.models.branch_price import (
+        BranchAndPrice,
+        Clock,
+        Incumbent,
+        NodeResult,
+        Problem,
+        Settings,
+    )
+    from etop.models.branching import Node
+    from etop.models.master import Duals
+    rng = np.random.default_rng(3)
+    for instance, optimum in _fractional_tiny_instances(4, seed=31):
+        clock = Clock(None)
+        search = BranchAndPrice(Problem(instance), Incumbent(instance, clock), clock,
+                                Settings(max_enumerated_routes=10**6, max_labels=10**6,
+                                         max_nodes=100, columns_per_class=40, cuts=False))
+        root = Node.root(instance.n, search.problem.copies, instance.reachable_reward)
+        lp = search.column_generation(root).lp
+        classes = instance.speed_classes()
+        route_sets = [[tuple(t + 1 for t in range(instance.n) if mask >> t & 1)
+                       for mask, time_ in enumerate(_fastest_orders(instance, uavs[0])[0])
+                       if mask and time_ <= instance.build_limit] for _, uavs in classes]
+        top = float(instance.reward.max())
+        for _ in range(3):
+            prices = Duals(rng.uniform(0.0, top, instance.n), rng.uniform(0.0, top, len(classes)),
+                           lp.sigma).toward(lp.duals, 0.5)
+            gains = np.array([max((search.master.reduced_profit(c, route, prices)
+                                   for route in routes), default=0.0)
+                              for c, routes in enumerate(route_sets)])
+            bound = search.master.lagrangian_bound(prices, gains)
+            search.incumbent = Incumbent(instance, clock)
+            # as if a plan one unit below the optimum were known: only optimal plans beat it
+            search.incumbent.reward = optimum - instance.reward_unit
+            result = NodeResult(bound, lp, True, prices, bound + 1e-6)
+            assert search.enumerate_node(root, result, 10**6) is True
+            assert search.incumbent.reward == pytest.approx(optimum)
+
+
 def _small(name: str) -> Instance:
     return etop.suite_instance(name)
 
