@@ -161,10 +161,8 @@ class RouteMaster:
         value = -float(duals.mu[cls])
         for target in route:
             value += self.rewards[target - 1] - duals.pi[target - 1]
-        for s, triple in enumerate(self.triples):
-            coefficient = cut_coefficient(route, triple, self.cut_memory[s])
-            if coefficient:
-                value -= coefficient * duals.sigma[s]
+        for s in np.flatnonzero(duals.sigma):  # (a cut priced 0 changes nothing)
+            value -= cut_coefficient(route, self.triples[s], self.cut_memory[s]) * duals.sigma[s]
         return value
 
     def lagrangian_bound(self, duals: Duals, best_gains: np.ndarray) -> float:
