@@ -189,12 +189,15 @@ class RouteMaster:
                                     np.zeros(count), upper)
 
     def solve(self, time_limit: float | None = None) -> LPSolution | None:
-        """Solve the LP within ``time_limit`` seconds (None: no limit); None when the limit
-        stopped HiGHS or it ended without an optimum even from a cold start (numerical
+        """Solve the LP within ``time_limit`` seconds of this call (None: no limit); None when
+        the limit stopped HiGHS or it ended without an optimum even from a cold start (numerical
         trouble, seen once as status ``kUnknown`` on Chao's p5.2.v): the caller then treats
         the node as stopped, never as solved."""
-        self.model.setOptionValue("time_limit",
-                                  INF if time_limit is None else max(0.01, float(time_limit)))
+        # HiGHS compares its time limit with the run time summed over all runs of this model
+        # (HiGHS issue #1477): the limit is the time used so far plus this solve's share.
+        self.model.setOptionValue(
+            "time_limit",
+            INF if time_limit is None else self.model.getRunTime() + max(0.01, time_limit))
         self.model.run()
         status = self.model.getModelStatus()
         if status not in (highspy.HighsModelStatus.kOptimal,

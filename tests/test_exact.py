@@ -124,6 +124,25 @@ def test_lagrangian_bound_holds_at_any_prices(seed: int) -> None:
     assert max(bounds) > optimum + 1.0  # prices away from the optimum bound it loosely
 
 
+def test_master_time_limit_counts_from_each_solve() -> None:
+    # HiGHS measures its time limit against the run time summed over all runs of a model: a
+    # master solved many times must still get the whole of a later, short time limit (before
+    # the fix every solve failed once the LPs so far had taken longer than the time left).
+    from etop.models.master import RouteMaster
+    rng = np.random.default_rng(0)
+    n = 60
+    master = RouteMaster(rng.integers(1, 20, n).astype(np.float64), [3])
+    for _ in range(600):
+        master.add(0, tuple(int(t) for t in rng.choice(np.arange(1, n + 1), 8, replace=False)))
+    solved = 0
+    while master.model.getRunTime() < 0.5:
+        master.model.clearSolver()  # each run from scratch, so the run time grows
+        assert master.solve() is not None
+        solved += 1
+    master.model.clearSolver()
+    assert master.solve(time_limit=0.2) is not None, f"after {solved} solves"
+
+
 def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
     # A node whose LP the smoothing center proved is enumerated at the center's prices, not
     # at the LP's duals: with threshold cutoff - L(prices), every route of a better plan must
@@ -582,3 +601,4 @@ def test_the_incumbent_heuristics_warm_up_is_not_the_exact_solvers_time() -> Non
     result = etop.solve(instance, "exact", time_limit=1.0, incumbent_method="slow-start")
     _check(instance, result)
     assert result.seconds <= 1.0 + 1.0
+
