@@ -19,8 +19,9 @@ open node's bound. Proofs, in ``stats["proof"]``:
 
 The first incumbent comes from ``warm_start`` (a plan) and the registered heuristic named by
 ``incumbent_method`` (asked through the registry, never imported; ``best`` by default). Without
-a time limit the heuristic runs its own default work budget, so the solver is deterministic;
-with one it gets :data:`INCUMBENT_SHARE` of it (at most :data:`INCUMBENT_SECONDS`). Every phase
+a time limit the heuristic runs :data:`INCUMBENT_ITERATIONS` iterations, so the solver is
+deterministic; with one it gets :data:`INCUMBENT_SHARE` of it (at most
+:data:`INCUMBENT_SECONDS`) and no iteration cap. Every phase
 honours the time limit: the labelling checks a deadline inside its compiled loop, each HiGHS
 solve gets the time that is left.
 """
@@ -42,17 +43,24 @@ MAX_TARGETS = 1000
 #: Share of the time limit the incumbent heuristic gets, and its cap in seconds.
 INCUMBENT_SHARE = 0.1
 INCUMBENT_SECONDS = 10.0
+#: Iterations of the incumbent heuristic without a time limit (with one it runs its share).
+INCUMBENT_ITERATIONS = 1000
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
-                    time_limit: float | None, iterations: int, warm_start: Plan | None = None):
-    """A plan from the registered heuristic ``method`` ("" or "none": no plan); a method that
-    declares an ``iterations`` parameter is given ``iterations`` when there is no time
-    limit, one that declares ``warm_start`` the plan ``warm_start`` (if any)."""
+                    time_limit: float | None, iterations: int | None,
+                    warm_start: Plan | None = None):
+    """A plan from the registered heuristic ``method`` ("" or "none": no plan) within
+    ``time_limit`` seconds; a method that declares an ``iterations`` parameter is given
+    ``iterations`` (None: :data:`INCUMBENT_ITERATIONS` without a time limit, none with one,
+    so that it uses its time), one that declares ``warm_start`` the plan ``warm_start``."""
     if method in ("", "none"):
         return None
     solver = get_solver(method)
-    params: dict = {"iterations": iterations} if "iterations" in solver.params else {}
+    if iterations is None and time_limit is None:
+        iterations = INCUMBENT_ITERATIONS
+    params: dict = ({"iterations": iterations}
+                    if iterations is not None and "iterations" in solver.params else {})
     if warm_start is not None:
         if "warm_start" not in solver.params:
             return None
@@ -65,7 +73,7 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
 
 def solve_exact(instance: Instance, *, seed: int | None = None,
                 time_limit: float | None = None, warm_start: object = None,
-                incumbent_method: str = "best", incumbent_iterations: int = 1000,
+                incumbent_method: str = "best", incumbent_iterations: int | None = None,
                 max_enumerated_routes: int = 30_000,
                 max_labels: int = 3_000_000, max_nodes: int = 100_000,
                 columns_per_class: int = 40, cuts: bool = True) -> Result:
@@ -163,7 +171,9 @@ SOLVER = Solver(
         "incumbent_method": Param(str, help="registered heuristic for the first "
                                   "incumbent ('none' to skip)"),
         "incumbent_iterations": Param(int, low=0, help="iterations of the incumbent "
-                                      "heuristic (if it has such a parameter)"),
+                                      "heuristic (if it has such a parameter; default: "
+                                      f"{INCUMBENT_ITERATIONS} without a time limit, its "
+                                      "time share alone with one)"),
         "max_enumerated_routes": Param(int, low=0,
                                        help="skip an enumeration beyond this many routes"),
         "max_labels": Param(int, low=1000, help="label cap per labelling run"),

@@ -602,3 +602,31 @@ def test_the_incumbent_heuristics_warm_up_is_not_the_exact_solvers_time() -> Non
     _check(instance, result)
     assert result.seconds <= 1.0 + 1.0
 
+
+def test_the_incumbent_heuristic_gets_its_time_share_without_an_iteration_cap() -> None:
+    # With a time limit the incumbent heuristic must use its share of the time: an
+    # iteration cap too (1000 ALNS iterations, 1.6 s on p4.2.j) left the exact solver with
+    # 919 where the heuristic reaches 964 in its 6 s. Without a limit the cap keeps the
+    # solve deterministic; a given incumbent_iterations is passed either way.
+    from etop.solvers import Param, Solver
+
+    calls: list[dict] = []
+
+    def recording(instance: Instance, *, seed=None, time_limit=None, iterations=None,
+                  warm_start=None) -> etop.Result:
+        calls.append({"time_limit": time_limit, "iterations": iterations})
+        return etop.Result.from_plan(instance, "recording", None, "feasible")
+
+    etop.register("recording", Solver("recording", recording, params={
+        "iterations": Param(int, low=0), "warm_start": Param(object)}))
+    instance = _small("small-05")
+    etop.solve(instance, "exact", incumbent_method="recording", time_limit=20.0)
+    assert calls and all(call["iterations"] is None and 0 < call["time_limit"] <= 2.0
+                         for call in calls)
+    calls.clear()
+    etop.solve(instance, "exact", incumbent_method="recording")
+    assert calls and all(call == {"time_limit": None, "iterations": 1000} for call in calls)
+    calls.clear()
+    etop.solve(instance, "exact", incumbent_method="recording", incumbent_iterations=7,
+               time_limit=20.0)
+    assert calls and all(call["iterations"] == 7 for call in calls)
