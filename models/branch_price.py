@@ -84,6 +84,9 @@ COLUMN_MIP_NODES = 500
 #: Dual smoothing at the root: pricing's prices are this share of the best Lagrangian
 #: bound's prices plus the rest of the LP's duals (0: the LP's duals alone).
 SMOOTHING = 0.5
+#: With a time limit, the incumbent is polished once the root's column generation has taken
+#: this share of the limit, if its LP has not converged by then (long routes: it may never).
+POLISH_AT = 0.25
 
 
 class Clock:
@@ -188,12 +191,13 @@ class Pricing:
 @dataclass
 class NodeResult:
     """What column generation found at a node: ``bound`` valid for the node, ``lp`` the last
-    LP optimum; ``converged`` when the LP optimum is proven, False when the Lagrangian bound
-    pruned the node first. A converged result has ``prices`` at which every route's reduced
-    profit is bounded so that the Lagrangian bound is at most ``price_bound``: the LP's duals
-    when exact pricing found nothing there, or the smoothing center when its bound met the
-    LP value (enumeration needs such prices; the LP's own duals may then still price some
-    route positively)."""
+    LP optimum; ``converged`` when the LP optimum is proven (with integer rewards: its value
+    rounded down to the reward unit, when the Lagrangian bound and the last LP's value round
+    to the same), False when the Lagrangian bound pruned the node first. A converged result
+    has ``prices`` at which every route's reduced profit is bounded so that the Lagrangian
+    bound is at most ``price_bound``: the LP's duals when exact pricing found nothing there,
+    or the smoothing center when its bound met (or rounds as) the LP value (enumeration
+    needs such prices; the LP's own duals may then still price some route positively)."""
 
     bound: float
     lp: LPSolution
@@ -227,7 +231,8 @@ class BranchAndPrice:
                  settings: Settings,
                  polish: Callable[[Plan], Plan | None] | None = None) -> None:
         """``polish`` improves a plan (a heuristic warm-started from it); it is asked once,
-        for the incumbent, when the root is not closed by its own bound."""
+        for the incumbent: when the root's LP is not closed by its own bound, or with a time
+        limit when the root's column generation reaches :data:`POLISH_AT` of it."""
         self.polish = polish
         self.problem = problem
         self.incumbent = incumbent
@@ -250,6 +255,15 @@ class BranchAndPrice:
     def add_plan_columns(self, plan: Plan) -> None:
         for cls, route in self.problem.columns_of(plan):
             self.master.add(cls, route)
+
+    def polish_incumbent(self) -> None:
+        """Ask ``polish`` for a better incumbent, the first time only."""
+        if self.polish is None or self.clock.expired():
+            return
+        polish, self.polish = self.polish, None
+        self.clock.phase("root_column_generation")
+        self.offer(polish(self.incumbent.plan))
+        self.clock.phase("incumbent")
 
     def offer(self, plan: Plan | None) -> None:
         """Give ``plan`` to the incumbent; a new incumbent's routes join the master."""
@@ -316,7 +330,8 @@ class BranchAndPrice:
         prices of the best Lagrangian bound so far; when that finds no route improving the
         LP (a mispricing) the round prices again at the LP's duals. Column generation ends when
         exact pricing at the LP's duals finds nothing, or when the best Lagrangian bound
-        meets the LP value. (At other nodes smoothing made the trees slower: the parent's
+        meets the LP value, or (integer rewards) rounds down to the same multiple of the
+        reward unit as the LP value. (At other nodes smoothing made the trees slower: the parent's
         columns leave their LPs close to optimal, and mispricings double the pricing.)"""
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
@@ -333,10 +348,13 @@ class BranchAndPrice:
         root = node.depth == 0
         smoothing = SMOOTHING if root else 0.0
         exact_every = ROOT_EXACT_PRICING_EVERY if root else EXACT_PRICING_EVERY
+        polish_at = math.inf if self.clock.limit is None else POLISH_AT * self.clock.limit
         while True:
             heuristic = since_exact < exact_every
             if time.perf_counter() >= deadline:
                 return None
+            if root and self.clock.elapsed() >= polish_at:
+                self.polish_incumbent()
             self.stats["cg_iterations"] += 1
             lp = master.solve(None if math.isinf(deadline) else deadline - time.perf_counter())
             if lp is None:
@@ -375,6 +393,11 @@ class BranchAndPrice:
             if center_bound <= lp.value + slack:  # the LP optimum is proven
                 return NodeResult(min(bound, lp.value + slack), lp, True, center,
                                   center_bound + BOUND_EPS)
+            if (self.unit and center_bound < math.inf
+                    and self.rounded(center_bound) <= self.rounded(lp.value)):
+                # The LP optimum lies between the two, so its rounded value is known: the
+                # rounds of a degenerate tail would not change the node's bound.
+                return NodeResult(bound, lp, True, center, center_bound + BOUND_EPS)
             if improving:
                 continue
             if not at_lp:
@@ -628,10 +651,9 @@ class BranchAndPrice:
                     and self.clock.remaining() > COLUMN_MIP_SECONDS)):
             self.column_mip()
             self.clock.phase("column_mip")
-        if (is_root and self.polish is not None and result.converged and plan is None
-                and self.rounded(node.bound) >= self.cutoff() and not self.clock.expired()):
-            self.offer(self.polish(self.incumbent.plan))
-            self.clock.phase("incumbent")
+        if (is_root and result.converged and plan is None
+                and self.rounded(node.bound) >= self.cutoff()):
+            self.polish_incumbent()
         if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
             return []
         gap = result.lp.value - self.incumbent.reward

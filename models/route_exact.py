@@ -21,7 +21,9 @@ The first incumbent comes from ``warm_start`` (a plan) and the registered heuris
 ``incumbent_method`` (asked through the registry, never imported; ``best`` by default). Without
 a time limit the heuristic runs :data:`INCUMBENT_ITERATIONS` iterations, so the solver is
 deterministic; with one it gets :data:`INCUMBENT_SHARE` of it (at most
-:data:`INCUMBENT_SECONDS`) and no iteration cap. Every phase
+:data:`INCUMBENT_SECONDS`), no iteration cap, and stops after :data:`INCUMBENT_PATIENCE`
+iterations without a new best. A second such call, warm-started from the incumbent, follows
+at a root its bound does not close (see :class:`.BranchAndPrice`). Every phase
 honours the time limit: the labelling checks a deadline inside its compiled loop, each HiGHS
 solve gets the time that is left.
 """
@@ -45,15 +47,20 @@ INCUMBENT_SHARE = 0.1
 INCUMBENT_SECONDS = 10.0
 #: Iterations of the incumbent heuristic without a time limit (with one it runs its share).
 INCUMBENT_ITERATIONS = 1000
+#: With a time limit each heuristic call also stops after this many iterations without a
+#: new best (where it declares ``patience``): an easy instance is left to the proof soon, a
+#: hard one gets its second call, warm-started, later (see :class:`.BranchAndPrice`).
+INCUMBENT_PATIENCE = 1000
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
                     time_limit: float | None, iterations: int | None,
-                    warm_start: Plan | None = None):
+                    warm_start: Plan | None = None, patience: int | None = None):
     """A plan from the registered heuristic ``method`` ("" or "none": no plan) within
     ``time_limit`` seconds; a method that declares an ``iterations`` parameter is given
     ``iterations`` (None: :data:`INCUMBENT_ITERATIONS` without a time limit, none with one,
-    so that it uses its time), one that declares ``warm_start`` the plan ``warm_start``."""
+    so that it uses its time), one that declares ``warm_start`` the plan ``warm_start``, one
+    that declares ``patience`` the ``patience`` (if any)."""
     if method in ("", "none"):
         return None
     solver = get_solver(method)
@@ -65,6 +72,8 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
         if "warm_start" not in solver.params:
             return None
         params["warm_start"] = warm_start
+    if patience is not None and "patience" in solver.params:
+        params["patience"] = patience
     # seed None would make the heuristic random: the exact solver stays deterministic
     result = solver(instance, seed=0 if seed is None else seed, time_limit=time_limit,
                     **params)
@@ -119,8 +128,9 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
 
     if reachable_reward > 0 and incumbent.reward < reachable_reward - 1e-9:
-        incumbent.offer(_heuristic_plan(instance, incumbent_method, seed, heuristic_seconds(),
-                                        incumbent_iterations))
+        incumbent.offer(_heuristic_plan(
+            instance, incumbent_method, seed, heuristic_seconds(), incumbent_iterations,
+            patience=None if time_limit is None else INCUMBENT_PATIENCE))
     clock.phase("incumbent")
     if incumbent.reward >= reachable_reward - 1e-9:
         stats["proof"] = "collect_all"
@@ -132,7 +142,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     def polish(plan: Plan) -> Plan | None:
         """The heuristic again, from the incumbent, with a second share of the time."""
         return _heuristic_plan(instance, incumbent_method, 1 if seed is None else seed + 1,
-                               heuristic_seconds(), incumbent_iterations, warm_start=plan)
+                               heuristic_seconds(), incumbent_iterations, warm_start=plan,
+                               patience=None if time_limit is None else INCUMBENT_PATIENCE)
 
     search = BranchAndPrice(problem, incumbent, clock, settings, polish)
     outcome, tree_bound = search.run(reachable_reward)

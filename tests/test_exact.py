@@ -613,20 +613,47 @@ def test_the_incumbent_heuristic_gets_its_time_share_without_an_iteration_cap() 
     calls: list[dict] = []
 
     def recording(instance: Instance, *, seed=None, time_limit=None, iterations=None,
-                  warm_start=None) -> etop.Result:
-        calls.append({"time_limit": time_limit, "iterations": iterations})
+                  warm_start=None, patience=None) -> etop.Result:
+        calls.append({"time_limit": time_limit, "iterations": iterations,
+                      "patience": patience, "warm": warm_start is not None})
         return etop.Result.from_plan(instance, "recording", None, "feasible")
 
     etop.register("recording", Solver("recording", recording, params={
-        "iterations": Param(int, low=0), "warm_start": Param(object)}))
+        "iterations": Param(int, low=0), "warm_start": Param(object),
+        "patience": Param(int, low=1)}))
     instance = _small("small-05")
     etop.solve(instance, "exact", incumbent_method="recording", time_limit=20.0)
     assert calls and all(call["iterations"] is None and 0 < call["time_limit"] <= 2.0
                          for call in calls)
+    assert all(call["patience"] == 1000 for call in calls)  # an easy instance goes soon
     calls.clear()
     etop.solve(instance, "exact", incumbent_method="recording")
-    assert calls and all(call == {"time_limit": None, "iterations": 1000} for call in calls)
+    assert calls and all(call["time_limit"] is None and call["iterations"] == 1000
+                         and call["patience"] is None for call in calls)
     calls.clear()
     etop.solve(instance, "exact", incumbent_method="recording", incumbent_iterations=7,
                time_limit=20.0)
     assert calls and all(call["iterations"] == 7 for call in calls)
+
+
+def test_a_root_still_converging_at_polish_at_gets_the_second_heuristic_call(
+        monkeypatch) -> None:
+    # On long routes the root LP may never converge within the limit: the warm-started
+    # second heuristic call must not wait for it.
+    from etop.models import branch_price
+    from etop.solvers import Param, Solver
+
+    calls: list[float] = []
+
+    def recording(instance: Instance, *, seed=None, time_limit=None, warm_start=None):
+        if warm_start is not None:
+            calls.append(time_limit)
+        return etop.Result.from_plan(instance, "recording", warm_start, "feasible")
+
+    etop.register("recording-warm", Solver("recording-warm", recording,
+                                           params={"warm_start": Param(object)}))
+    instance = _small("small-05")
+    monkeypatch.setattr(branch_price, "POLISH_AT", 0.0)
+    result = etop.solve(instance, "exact", incumbent_method="recording-warm", time_limit=20.0)
+    _check(instance, result)
+    assert len(calls) == 1 and 0 < calls[0] <= 2.0

@@ -10,7 +10,8 @@ candidate, accepted by record-to-record travel. The first state
 is the best-ratio insertion plan (or ``warm_start``) after the local search.
 
 Stopping: ``time_limit`` (seconds) and/or ``iterations``; without either the search stops
-after :data:`DEFAULT_ITERATIONS` iterations. A given seed and iteration limit reproduce a
+after :data:`DEFAULT_ITERATIONS` iterations; ``patience`` also stops it after that many
+iterations without a new best. A given seed and iteration limit reproduce a
 run exactly; a run cut by the clock ends where the clock cut it.
 """
 
@@ -27,7 +28,14 @@ from etop.result import FEASIBLE, TIME_LIMIT, Result
 from etop.solvers import Param, Solver
 
 from .alns import ALNS, RESTART_AFTER
-from .criteria import START_THRESHOLD, AnyOf, MaxIterations, MaxRuntime, RecordToRecord
+from .criteria import (
+    START_THRESHOLD,
+    AnyOf,
+    MaxIterations,
+    MaxRuntime,
+    NoImprovement,
+    RecordToRecord,
+)
 from .operators import (
     DESTROY_OPERATORS,
     GRANULAR_ABOVE,
@@ -53,9 +61,11 @@ INITIAL_CHUNK = 200
 def solve_alns(instance: Instance, *, seed: int | None = None,
                time_limit: float | None = None, iterations: int | None = None,
                start_threshold: float = START_THRESHOLD, restart_after: int = RESTART_AFTER,
-               recombine: bool = True, warm_start: object = None) -> Result:
+               recombine: bool = True, warm_start: object = None,
+               patience: int | None = None) -> Result:
     """Run the ALNS; see the module docstring. ``warm_start`` must be a feasible plan
-    (EtopError naming its first violation otherwise)."""
+    (EtopError naming its first violation otherwise); ``patience``: stop after that many
+    iterations in a row without a new best (None: no such stop)."""
     start = time.perf_counter()
     deadline = None if time_limit is None else start + time_limit
     rng = np.random.default_rng(seed)
@@ -75,6 +85,8 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
         limits.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
     if time_limit is not None:
         limits.append(MaxRuntime(max(0.0, deadline - time.perf_counter())))
+    if patience is not None:
+        limits.append(NoImprovement(patience))
     search = ALNS(DESTROY_OPERATORS, REPAIR_OPERATORS, improve, restart_after=restart_after)
     pool = RoutePool(data) if recombine else None
     recombine_seconds = None if time_limit is None else RECOMBINE_SHARE * time_limit
@@ -120,6 +132,8 @@ SOLVER = Solver(
         "recombine": Param(bool, help="pack the best plan from the routes seen, at 25, "
                            "50, 75 and 90 % of the budget (HiGHS)"),
         "warm_start": Param(object, help="a feasible plan to start from (Python only)"),
+        "patience": Param(int, low=1, help="stop after this many iterations without a new "
+                          "best (none: no such stop)"),
     },
     description="adaptive large neighbourhood search (etop's best heuristic)",
     warm_up=_warm_up,
