@@ -7,7 +7,8 @@ Usage (from the repository root, one thread)::
 
 Writes ``<out>/optima_<suite>.csv`` with one row per instance: instance, optimum (the reward
 when proven, else empty), best (reward of the best plan), lp_bound (column-generation LP value,
-or the Lagrangian bound when it did not converge; None when a plan collecting every reachable
+or a Lagrangian bound: when it did not converge, or with integer rewards one that rounds down as
+the LP value; None when a plan collecting every reachable
 target settled the instance before column generation), bound (the valid upper bound returned),
 gap ((bound - best) / bound), seconds, root_bound, nodes, cuts, columns, enumerated_routes,
 proof, status. Every suite uses ``--time-limit`` seconds per instance (``--time-limit 0``: no

@@ -84,8 +84,8 @@ COLUMN_MIP_NODES = 500
 #: Dual smoothing at the root: pricing's prices are this share of the best Lagrangian
 #: bound's prices plus the rest of the LP's duals (0: the LP's duals alone).
 SMOOTHING = 0.5
-#: With a time limit, the incumbent is polished once the root's column generation has taken
-#: this share of the limit, if its LP has not converged by then (long routes: it may never).
+#: With a time limit, the incumbent is polished once the root (its column generation, ng
+#: growth, cuts) has taken this share of the limit (long routes: it may never converge).
 POLISH_AT = 0.25
 
 
@@ -204,6 +204,7 @@ class NodeResult:
     converged: bool
     prices: Duals | None = None
     price_bound: float = math.inf
+    settled: bool = False  # converged by rounding: the LP optimum itself is not proven
 
 
 def search_stats() -> dict:
@@ -256,14 +257,22 @@ class BranchAndPrice:
         for cls, route in self.problem.columns_of(plan):
             self.master.add(cls, route)
 
-    def polish_incumbent(self) -> None:
-        """Ask ``polish`` for a better incumbent, the first time only."""
+    def polish_incumbent(self, phase: str) -> None:
+        """Ask ``polish`` for a better incumbent, the first time only; the time before it
+        is charged to ``phase``."""
         if self.polish is None or self.clock.expired():
             return
         polish, self.polish = self.polish, None
-        self.clock.phase("root_column_generation")
+        self.clock.phase(phase)
         self.offer(polish(self.incumbent.plan))
         self.clock.phase("incumbent")
+
+    def polish_if_due(self, phase: str) -> None:
+        """Polish when the root has taken :data:`POLISH_AT` of the time limit (never without
+        one). Called between the root's steps, outside any budgeted column generation: the
+        polish's time is not taken from a strengthening round's budget."""
+        if self.clock.limit is not None and self.clock.elapsed() >= POLISH_AT * self.clock.limit:
+            self.polish_incumbent(phase)
 
     def offer(self, plan: Plan | None) -> None:
         """Give ``plan`` to the incumbent; a new incumbent's routes join the master."""
@@ -321,18 +330,22 @@ class BranchAndPrice:
             result.gains[c] = gain
         return result
 
-    def column_generation(self, node: Node, deadline: float = math.inf) -> NodeResult | None:
+    def column_generation(self, node: Node, deadline: float = math.inf, settle: bool = True,
+                          may_polish: bool = False) -> NodeResult | None:
         """Solve the node's LP; None when the clock, ``deadline`` (a ``perf_counter`` value)
-        or a label limit stopped the pricing.
+        or a label limit stopped the pricing. ``settle``: with integer rewards, stop as soon
+        as the LP optimum's rounded value is known (see below); ``may_polish``: the
+        incumbent's polish may come during this call when it is due (:meth:`polish_if_due`).
 
         At the root, pricing is stabilised by smoothing (Wentges 1997): it prices at
         ``SMOOTHING x center + (1 - SMOOTHING) x the LP's duals``, the center being the
         prices of the best Lagrangian bound so far; when that finds no route improving the
         LP (a mispricing) the round prices again at the LP's duals. Column generation ends when
         exact pricing at the LP's duals finds nothing, or when the best Lagrangian bound
-        meets the LP value, or (integer rewards) rounds down to the same multiple of the
-        reward unit as the LP value. (At other nodes smoothing made the trees slower: the parent's
-        columns leave their LPs close to optimal, and mispricings double the pricing.)"""
+        meets the LP value, or (``settle``, integer rewards) rounds down to the same multiple
+        of the reward unit as the LP value. (At other nodes smoothing made the trees slower:
+        the parent's columns leave their LPs close to optimal, and mispricings double the
+        pricing.)"""
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
@@ -348,13 +361,12 @@ class BranchAndPrice:
         root = node.depth == 0
         smoothing = SMOOTHING if root else 0.0
         exact_every = ROOT_EXACT_PRICING_EVERY if root else EXACT_PRICING_EVERY
-        polish_at = math.inf if self.clock.limit is None else POLISH_AT * self.clock.limit
         while True:
             heuristic = since_exact < exact_every
             if time.perf_counter() >= deadline:
                 return None
-            if root and self.clock.elapsed() >= polish_at:
-                self.polish_incumbent()
+            if may_polish:
+                self.polish_if_due("root_column_generation")
             self.stats["cg_iterations"] += 1
             lp = master.solve(None if math.isinf(deadline) else deadline - time.perf_counter())
             if lp is None:
@@ -393,11 +405,11 @@ class BranchAndPrice:
             if center_bound <= lp.value + slack:  # the LP optimum is proven
                 return NodeResult(min(bound, lp.value + slack), lp, True, center,
                                   center_bound + BOUND_EPS)
-            if (self.unit and center_bound < math.inf
+            if (settle and self.unit and center_bound < math.inf
                     and self.rounded(center_bound) <= self.rounded(lp.value)):
                 # The LP optimum lies between the two, so its rounded value is known: the
                 # rounds of a degenerate tail would not change the node's bound.
-                return NodeResult(bound, lp, True, center, center_bound + BOUND_EPS)
+                return NodeResult(bound, lp, True, center, center_bound + BOUND_EPS, True)
             if improving:
                 continue
             if not at_lp:
@@ -458,6 +470,7 @@ class BranchAndPrice:
                      list(self.master.retired))
             if not result.converged or not self.grow_ng(result.lp):
                 break
+            self.polish_if_due("root_column_generation")
             started = time.perf_counter()
             grown = self.column_generation(node, deadline=started + budget)
             budget -= time.perf_counter() - started
@@ -469,7 +482,7 @@ class BranchAndPrice:
                                             strict=True):
                     pricer.ng, pricer.ng_size = ng, size
                 self.master.retired[:len(saved[2])] = saved[2]
-                return self.column_generation(node)
+                return self.column_generation(node, may_polish=True)
             self.stats["ng_growth_rounds"] += 1
             result = grown
         return result
@@ -488,6 +501,7 @@ class BranchAndPrice:
             added = self.add_cuts(result.lp)
             if not added:
                 break
+            self.polish_if_due("cuts")
             started = time.perf_counter()
             result = self.column_generation(root, deadline=started + budget)
             budget -= time.perf_counter() - started
@@ -499,11 +513,13 @@ class BranchAndPrice:
                 # Without them the previous LP optimum holds again.
                 self.master.remove_cuts(added)
                 self.stats["cuts"] = len(self.master.triples)
-                result = self.column_generation(root)
+                result = self.column_generation(root, may_polish=True)
                 break
-            if result.bound >= before.bound:
-                # No progress: separation stops, the cuts stay (even without moving the
-                # root bound they often shorten the tree).
+            if (self.rounded(result.bound) >= self.rounded(before.bound)
+                    and result.lp.value >= before.lp.value - BOUND_EPS):
+                # No progress (neither the rounded bound nor the LP value fell; a settled
+                # bound may stay within its unit while the LP falls): separation stops, the
+                # cuts stay (even without moving the root bound they often shorten the tree).
                 break
         return result
 
@@ -621,7 +637,7 @@ class BranchAndPrice:
         """Solve a node: [] when it is closed, its children when it is split, None when a
         limit stopped its column generation."""
         is_root = node.depth == 0
-        result = self.column_generation(node)
+        result = self.column_generation(node, may_polish=is_root)
         self.clock.phase("root_column_generation" if is_root else "tree")
         if result is not None and result.converged:  # kept whatever stops what follows
             node.bound = min(node.bound, result.bound)
@@ -653,12 +669,26 @@ class BranchAndPrice:
             self.clock.phase("column_mip")
         if (is_root and result.converged and plan is None
                 and self.rounded(node.bound) >= self.cutoff()):
-            self.polish_incumbent()
+            self.polish_incumbent("root_column_generation")
         if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
             return []
         gap = result.lp.value - self.incumbent.reward
         if is_root or (gap <= ENUMERATION_GAP * max(node.bound, 1.0)
                        and gap <= 0.5 * self.failed_enumeration_gap):
+            if result.settled:
+                # Enumeration's threshold is cutoff - L(prices): a settled bound may lie up
+                # to a unit above the LP optimum, which could multiply the routes listed.
+                result = self.column_generation(node, settle=False)
+                self.clock.phase("enumeration")
+                if result is None:
+                    node.bound = min(node.bound, self.node_bound)
+                    return None
+                node.bound = min(node.bound, result.bound)
+                if is_root:
+                    self.stats["root_bound"] = round(node.bound, 6)
+                if self.rounded(node.bound) < self.cutoff() or not result.converged:
+                    return []
+                gap = result.lp.value - self.incumbent.reward
             cap = (min(self.settings.max_labels, ROOT_ENUMERATION_LABELS) if is_root
                    else NODE_ENUMERATION_LABELS)
             closed = self.enumerate_node(node, result, cap)

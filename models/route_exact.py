@@ -123,7 +123,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                                 seconds=clock.elapsed())
 
     def heuristic_seconds() -> float | None:
-        """The heuristic's share of the time left (None: no limit, its own work budget)."""
+        """The heuristic's share of the time left (None: no limit, it runs
+        :data:`INCUMBENT_ITERATIONS` iterations)."""
         return (None if time_limit is None
                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
 

@@ -318,3 +318,13 @@ def test_no_improvement_counts_iterations_only():
     outcome = search.iterate(data, state, criteria.HillClimbing(), criteria.AnyOf(
         (criteria.MaxIterations(40),)), rng, pool=RoutePool(data), recombine_seconds=5.0)
     assert outcome.iterations == 40 and outcome.recombinations == 4
+
+
+def test_patience_stops_the_search_after_iterations_without_a_new_best():
+    # The exact solver's incumbent calls rely on it to leave easy instances early.
+    instance = etop.generate("small", 7, num_uavs=3, num_targets=12, map_size=2000)
+    full = etop.solve(instance, "alns", seed=0)
+    patient = etop.solve(instance, "alns", seed=0, patience=50)
+    assert etop.evaluate(instance, patient.routes).feasible
+    assert full.stats["iterations"] == 5000
+    assert 49 <= patient.stats["iterations"] < 1000
