@@ -155,11 +155,18 @@ def test_a_seed_and_an_iteration_limit_reproduce_a_run_exactly():
 
 
 def test_history_is_the_best_reward_so_far_and_ends_at_the_result():
-    result = etop.solve(etop.suite_instance("small-02"), "best", seed=0, iterations=400)
+    result = etop.solve(etop.suite_instance("small-00"), "best", seed=0, iterations=400)
     rewards = [reward for _, reward in result.history]
     assert rewards == sorted(rewards)
     assert rewards[-1] == result.reward
     assert result.stats["iterations"] == 400
+
+
+def test_a_plan_collecting_every_reachable_target_stops_the_search():
+    instance = etop.suite_instance("small-02")  # its optimum collects everything
+    result = etop.solve(instance, "best", seed=0, iterations=400)
+    assert result.reward == instance.reachable_reward
+    assert result.stats["iterations"] < 400
 
 
 def test_it_finds_the_proven_optima_of_the_small_suite():
@@ -183,7 +190,8 @@ def test_the_time_limit_holds(limit):
     start = time.perf_counter()
     result = solver(instance, seed=0, time_limit=limit)
     wall = time.perf_counter() - start
-    assert result.status == "time_limit"
+    # (a plan collecting every reachable target ends the search before the clock)
+    assert result.status == "time_limit" or result.reward == instance.reachable_reward
     assert wall <= limit + max(1.0, 0.05 * limit)
     assert etop.evaluate(instance, result.routes).feasible and result.reward > 0
 

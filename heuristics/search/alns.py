@@ -58,10 +58,12 @@ class ALNS:
     def iterate(self, data: SearchData, initial: SearchState, accept: AcceptanceCriterion,
                 stop: StoppingCriterion, rng: np.random.Generator,
                 deadline: float | None = None, pool: RoutePool | None = None,
-                recombine_seconds: float | None = None) -> SearchOutcome:
-        """Search from ``initial`` until ``stop`` says so or ``time.perf_counter()`` passes
-        ``deadline``; returns the best state found. ``recombine_seconds`` limits each
-        recombination MIP (and the deadline too)."""
+                recombine_seconds: float | None = None,
+                upper_bound: float = np.inf) -> SearchOutcome:
+        """Search from ``initial`` until ``stop`` says so, ``time.perf_counter()`` passes
+        ``deadline`` or the best state's reward reaches ``upper_bound`` (nothing can beat
+        it); returns the best state found. ``recombine_seconds`` limits each recombination
+        MIP (and the deadline too)."""
         start = time.perf_counter()
         destroy_weights = np.ones(len(self.destroy))
         repair_weights = np.ones(len(self.repair))
@@ -78,7 +80,7 @@ class ALNS:
             if deadline is not None and time.perf_counter() >= deadline:
                 outcome.stopped_by_clock = True
                 break
-            if stop(iteration, seconds, improved):
+            if stop(iteration, seconds, improved) or best.reward >= upper_bound - 1e-9:
                 break
             progress = stop.progress(iteration, seconds)
             packed = None

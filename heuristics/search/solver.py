@@ -11,8 +11,9 @@ is the best-ratio insertion plan (or ``warm_start``) after the local search.
 
 Stopping: ``time_limit`` (seconds) and/or ``iterations``; without either the search stops
 after :data:`DEFAULT_ITERATIONS` iterations; ``patience`` also stops it after that many
-iterations without a new best. A given seed and iteration limit reproduce a
-run exactly; a run cut by the clock ends where the clock cut it.
+iterations without a new best, and so does a plan that collects every reachable target. A
+given seed and iteration limit reproduce a run exactly; a run cut by the clock ends where
+the clock cut it.
 """
 
 from __future__ import annotations
@@ -92,7 +93,8 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
     recombine_seconds = None if time_limit is None else RECOMBINE_SHARE * time_limit
     setup = time.perf_counter() - start
     outcome = search.iterate(data, initial, RecordToRecord(start_threshold),
-                             AnyOf(tuple(limits)), rng, deadline, pool, recombine_seconds)
+                             AnyOf(tuple(limits)), rng, deadline, pool, recombine_seconds,
+                             upper_bound=instance.reachable_reward)
     history = [[setup + seconds, reward] for seconds, reward in outcome.history]
     clock_stopped = outcome.stopped_by_clock or (
         time_limit is not None and time.perf_counter() >= deadline)
