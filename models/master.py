@@ -25,8 +25,9 @@ from etop.packing import INF, Column, packing_model
 
 @dataclass(frozen=True)
 class Duals:
-    """Row prices of the master (HiGHS' signs, as in :class:`LPSolution`): ``pi`` by target
-    id - 1, ``mu`` by class, ``sigma`` by cut. Any such vector, not only an LP optimum's,
+    """Row prices of the master, in HiGHS' signs (a route's reduced profit is its reward minus
+    ``pi . a_p + mu_c + sigma . b_p``): ``pi`` by target id - 1, ``mu`` by class, ``sigma``
+    by cut. Any such vector, not only an LP optimum's,
     gives a Lagrangian bound (:meth:`RouteMaster.lagrangian_bound`)."""
 
     pi: np.ndarray
@@ -42,20 +43,13 @@ class Duals:
 
 @dataclass(frozen=True)
 class LPSolution:
-    """A master LP optimum: ``value``; duals ``pi`` by target id - 1, ``mu`` by class,
-    ``sigma`` by cut (HiGHS' signs: a route's reduced profit is its reward minus
-    ``pi . a_p + mu_c + sigma . b_p``); ``z`` by column; ``artificial`` the artificials' sum."""
+    """A master LP optimum: ``value``, its row ``duals``, ``z`` by column, ``artificial`` the
+    artificials' sum."""
 
     value: float
-    pi: np.ndarray
-    mu: np.ndarray
-    sigma: np.ndarray
+    duals: Duals
     z: np.ndarray
     artificial: float
-
-    @property
-    def duals(self) -> Duals:
-        return Duals(self.pi, self.mu, self.sigma)
 
 
 def cut_coefficient(route: Sequence[int], triple: Sequence[int],
@@ -212,5 +206,5 @@ class RouteMaster:
         values = np.asarray(solution.col_value, dtype=np.float64)
         n, c = self.n, self.classes
         return LPSolution(float(self.model.getInfo().objective_function_value),
-                          duals[:n], duals[n:n + c], duals[n + c:],
+                          Duals(duals[:n], duals[n:n + c], duals[n + c:]),
                           values[self._artificials:], float(values[:self._artificials].sum()))

@@ -55,12 +55,12 @@ INCUMBENT_PATIENCE = 1000
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
                     time_limit: float | None, iterations: int | None,
-                    warm_start: Plan | None = None, patience: int | None = None):
+                    warm_start: Plan | None = None):
     """A plan from the registered heuristic ``method`` ("" or "none": no plan) within
     ``time_limit`` seconds; a method that declares an ``iterations`` parameter is given
     ``iterations`` (None: :data:`INCUMBENT_ITERATIONS` without a time limit, none with one,
     so that it uses its time), one that declares ``warm_start`` the plan ``warm_start``, one
-    that declares ``patience`` the ``patience`` (if any)."""
+    that declares ``patience`` :data:`INCUMBENT_PATIENCE` when there is a time limit."""
     if method in ("", "none"):
         return None
     solver = get_solver(method)
@@ -72,8 +72,8 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
         if "warm_start" not in solver.params:
             return None
         params["warm_start"] = warm_start
-    if patience is not None and "patience" in solver.params:
-        params["patience"] = patience
+    if time_limit is not None and "patience" in solver.params:
+        params["patience"] = INCUMBENT_PATIENCE
     # seed None would make the heuristic random: the exact solver stays deterministic
     result = solver(instance, seed=0 if seed is None else seed, time_limit=time_limit,
                     **params)
@@ -129,9 +129,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                 else min(INCUMBENT_SECONDS, INCUMBENT_SHARE * clock.remaining()))
 
     if reachable_reward > 0 and incumbent.reward < reachable_reward - 1e-9:
-        incumbent.offer(_heuristic_plan(
-            instance, incumbent_method, seed, heuristic_seconds(), incumbent_iterations,
-            patience=None if time_limit is None else INCUMBENT_PATIENCE))
+        incumbent.offer(_heuristic_plan(instance, incumbent_method, seed, heuristic_seconds(),
+                                        incumbent_iterations))
     clock.phase("incumbent")
     if incumbent.reward >= reachable_reward - 1e-9:
         stats["proof"] = "collect_all"
@@ -143,8 +142,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     def polish(plan: Plan) -> Plan | None:
         """The heuristic again, from the incumbent, with a second share of the time."""
         return _heuristic_plan(instance, incumbent_method, 1 if seed is None else seed + 1,
-                               heuristic_seconds(), incumbent_iterations, warm_start=plan,
-                               patience=None if time_limit is None else INCUMBENT_PATIENCE)
+                               heuristic_seconds(), incumbent_iterations, warm_start=plan)
 
     search = BranchAndPrice(problem, incumbent, clock, settings, polish)
     outcome, tree_bound = search.run(reachable_reward)

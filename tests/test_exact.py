@@ -172,7 +172,7 @@ def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
         top = float(instance.reward.max())
         for _ in range(3):
             prices = Duals(rng.uniform(0.0, top, instance.n), rng.uniform(0.0, top, len(classes)),
-                           lp.sigma).toward(lp.duals, 0.5)
+                           lp.duals.sigma).toward(lp.duals, 0.5)
             gains = np.array([max((search.master.reduced_profit(c, route, prices)
                                    for route in routes), default=0.0)
                               for c, routes in enumerate(route_sets)])
