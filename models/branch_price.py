@@ -87,6 +87,9 @@ SMOOTHING = 0.5
 #: With a time limit, the incumbent is polished once the root (its column generation, ng
 #: growth, cuts) has taken this share of the limit (long routes: it may never converge).
 POLISH_AT = 0.25
+#: Target splits strong branching compares at a node (the most fractional targets; 1: no
+#: strong branching, the most fractional target is the split).
+STRONG_BRANCHING_CANDIDATES = 5
 
 
 class Clock:
@@ -211,7 +214,8 @@ def search_stats() -> dict:
     """The search's figures for ``Result.stats``, before any search."""
     return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
             "root_bound": None, "max_depth": 0, "mispricings": 0, "ng_growth_rounds": 0,
-            "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0}
+            "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0,
+            "strong_branching_lps": 0}
 
 
 @dataclass(frozen=True)
@@ -349,7 +353,7 @@ class BranchAndPrice:
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
-        master.set_columns(node.allows(master.columns))
+        master.set_columns(node.allows(master.columns, master.visits))
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
         self.node_bound = bound = node.bound
@@ -700,11 +704,46 @@ class BranchAndPrice:
             if self.rounded(node.bound) < self.cutoff():
                 return []
         split = branch(node, self.master.columns, result.lp.z, self.problem.instance.n,
-                       len(self.problem.copies), node.bound)
-        self.clock.phase("tree")
+                       len(self.problem.copies), node.bound, STRONG_BRANCHING_CANDIDATES)
         if split is None:
+            self.clock.phase("tree")
             self.unresolved.append(node.bound)
             return []
-        rule, children = split
+        rule, splits = split
         self.stats[f"branch_{rule}"] += 1
+        children = self.strong_branching(splits, result.lp.value)
+        self.clock.phase("tree")
         return children
+
+    def strong_branching(self, splits: list[list[Node]], parent_value: float) -> list[Node]:
+        """The split whose children's LPs fall most, by the product of the two falls, each
+        counted up to what prunes the child (the first split when there is one, or when
+        the clock stops the choice). A child's LP is estimated over the columns at hand,
+        without pricing: a lower estimate, used for the choice only, never as a bound."""
+        if len(splits) == 1:
+            return splits[0]
+        enough = max(parent_value - self.cutoff(), 0.0) + BOUND_EPS
+        best, best_score = splits[0], -1.0
+        for children in splits:
+            score = 1.0
+            for child in children:
+                value = self.restricted_lp_value(child)
+                if value is None:  # the clock: keep the best split so far
+                    return best
+                score *= min(max(parent_value - value, 0.0), enough) + BOUND_EPS
+            self.stats["strong_branching_lps"] += 2
+            if score > best_score:
+                best, best_score = children, score
+        return best
+
+    def restricted_lp_value(self, node: Node) -> float | None:
+        """The master LP's value at ``node`` over the columns generated so far (an
+        artificial's penalty counted: a node the columns cannot serve scores as pruned);
+        None when the clock stopped it. Leaves the master set to ``node``."""
+        if self.clock.expired():
+            return None
+        self.master.set_rows(node.served.astype(np.float64), node.class_lower,
+                             node.class_upper)
+        self.master.set_columns(node.allows(self.master.columns, self.master.visits))
+        lp = self.master.solve(None if self.clock.limit is None else self.clock.remaining())
+        return None if lp is None else lp.value

@@ -13,7 +13,9 @@ LP optimum (:func:`branch`):
 4. an arc's flow over all classes, depot arcs included (``banned`` / ``forced``).
 
 Once every class's route count, every target's service and class are integral and every arc
-flow is, the routes are the paths of the arc flows: the LP optimum is a plan.
+flow is, the routes are the paths of the arc flows: the LP optimum is a plan. With rule 2,
+:func:`branch` offers several targets (the most fractional first); the search picks one by
+strong branching (:meth:`.BranchAndPrice.strong_branching`).
 """
 
 from __future__ import annotations
@@ -76,17 +78,26 @@ class Node:
         restricted[:m, :m][self.banned] = np.inf
         return Restriction(allowed, restricted, can_end)
 
-    def allows(self, columns: list[Column]) -> np.ndarray:
-        """Bool by column: the route obeys every decision of the node."""
+    def allows(self, columns: list[Column], visits: np.ndarray | None = None) -> np.ndarray:
+        """Bool by column: the route obeys every decision of the node. ``visits`` (bool,
+        columns x n + 1: column p visits target i) speeds up the class-target check
+        (:attr:`RouteMaster.visits`); without it the routes are read."""
+        if visits is None:
+            visits = np.zeros((len(columns), self.forbidden.shape[1]), dtype=np.bool_)
+            for p, (_, route) in enumerate(columns):
+                visits[p, list(route)] = True
         ok = np.ones(len(columns), dtype=np.bool_)
-        restricts_arcs = self.restricts_arcs
-        forbids = self.forbidden.any()
-        for p, (cls, route) in enumerate(columns):
-            if forbids and self.forbidden[cls, list(route)].any():
-                ok[p] = False
-                continue
-            if not restricts_arcs:
-                continue
+        if self.forbidden.any():
+            classes = np.fromiter((cls for cls, _ in columns), dtype=np.int64,
+                                  count=len(columns))
+            for c in range(self.forbidden.shape[0]):
+                if self.forbidden[c].any():
+                    mine = classes == c
+                    ok[mine] = ~visits[mine][:, self.forbidden[c]].any(axis=1)
+        if not self.restricts_arcs:
+            return ok
+        for p in np.flatnonzero(ok):
+            route = columns[p][1]
             previous = 0
             for pos, target in enumerate(route):
                 nxt = route[pos + 1] if pos + 1 < len(route) else -1
@@ -123,10 +134,12 @@ def _most_fractional(values: np.ndarray) -> int | None:
 
 
 def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: int,
-           bound: float) -> tuple[str, list[Node]] | None:
-    """The rule (``class``, ``target``, ``target_class`` or ``arc``) and the two children of
-    ``node`` by the first rule that finds a fractional quantity in the LP optimum ``z`` (by
-    column), each with ``bound``; None when nothing is fractional."""
+           bound: float, candidates: int = 1) -> tuple[str, list[list[Node]]] | None:
+    """The rule (``class``, ``target``, ``target_class`` or ``arc``) of the first rule that
+    finds a fractional quantity in the LP optimum ``z`` (by column), and its splits, each a
+    pair of children with ``bound``: one split, or with the ``target`` rule up to
+    ``candidates`` of them, the most fractional targets first (for strong branching to
+    choose from); None when nothing is fractional."""
     used = np.flatnonzero(z > FRACTIONAL)
     count = np.zeros(classes)
     by_class = np.zeros((classes, n + 1))
@@ -144,14 +157,19 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
         low, high = node.child(bound), node.child(bound)
         low.class_upper[c] = np.floor(count[c])
         high.class_lower[c] = np.ceil(count[c])
-        return "class", [low, high]
+        return "class", [[low, high]]
     served = by_class.sum(axis=0)
-    target = _most_fractional(served)
-    if target is not None:
-        no, yes = node.child(bound), node.child(bound)
-        _ban_target(no, target)
-        yes.served[target - 1] = True
-        return "target", [no, yes]
+    distance = np.abs(served - np.round(served))
+    fractional = np.flatnonzero(distance > FRACTIONAL)
+    if fractional.size:
+        splits = []
+        for target in fractional[np.argsort(-distance[fractional], kind="mergesort")][
+                :candidates]:
+            no, yes = node.child(bound), node.child(bound)
+            _ban_target(no, int(target))
+            yes.served[target - 1] = True
+            splits.append([no, yes])
+        return "target", splits
     index = _most_fractional(by_class.ravel())
     if index is not None:
         c, target = divmod(index, n + 1)
@@ -159,7 +177,7 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
         no.forbidden[c, target] = True
         only.forbidden[:, target] = True
         only.forbidden[c, target] = False
-        return "target_class", [no, only]
+        return "target_class", [[no, only]]
     if arcs:
         keys = list(arcs)
         flows = np.array([arcs[key] for key in keys])
@@ -169,5 +187,5 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
             banned, forced = node.child(bound), node.child(bound)
             banned.banned[i, j] = True
             _force_arc(forced, i, j)
-            return "arc", [banned, forced]
+            return "arc", [[banned, forced]]
     return None

@@ -93,6 +93,9 @@ class RouteMaster:
         self.elementary: list[bool] = []
         self.retired: list[bool] = []  # columns switched off at every node
         self._keys: set[Column] = set()
+        # visits by column and vertex id (column 0 the depot, never visited), for the nodes'
+        # vectorised column filters; rows beyond len(columns) are spare capacity
+        self._visits = np.zeros((1024, self.n + 1), dtype=np.bool_)
         self.triples: list[tuple[int, int, int]] = []
         self.cut_memory: list[frozenset[int]] = []  # by cut: its limited memory
 
@@ -106,6 +109,9 @@ class RouteMaster:
         self.columns.append(key)
         visits = Counter(route)
         self.elementary.append(len(visits) == len(route))
+        if len(self.columns) > self._visits.shape[0]:
+            self._visits = np.concatenate([self._visits, np.zeros_like(self._visits)])
+        self._visits[len(self.columns) - 1, list(visits)] = True
         self.retired.append(False)
         index = [t - 1 for t in visits] + [self.n + cls]
         value = [float(k) for k in visits.values()] + [1.0]
@@ -118,6 +124,13 @@ class RouteMaster:
         self.model.addCol(reward, 0.0, INF, len(index), np.array(index, dtype=np.int32),
                           np.array(value))
         return True
+
+    @property
+    def visits(self) -> np.ndarray:
+        """Bool (columns x n + 1): column p visits the target of id i (read-only view)."""
+        view = self._visits[: len(self.columns)]
+        view.flags.writeable = False
+        return view
 
     def add_cut(self, triple: tuple[int, int, int], memory: frozenset[int]) -> None:
         """Add the subset-row cut on three targets (ids) with its limited ``memory`` (see

@@ -254,13 +254,65 @@ def _fractional_tiny_instances(count: int, seed: int):
     return found
 
 
-def test_branch_and_price_alone_matches_brute_force_on_fractional_instances() -> None:
+@pytest.mark.parametrize("candidates", [1, 5])
+def test_branch_and_price_alone_matches_brute_force_on_fractional_instances(
+        candidates: int, monkeypatch) -> None:
+    # With and without strong branching (the split it chooses must not matter to the proof).
+    from etop.models import branch_price
+    monkeypatch.setattr(branch_price, "STRONG_BRANCHING_CANDIDATES", candidates)
+    compared = 0
     for instance, optimum in _fractional_tiny_instances(15, seed=21):
         result = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
                             max_enumerated_routes=0)
         _check(instance, result)
         assert result.status == "optimal" and result.reward == pytest.approx(optimum)
         assert result.stats["proof"] == "branch_and_price" and result.stats["nodes"] > 1
+        compared += result.stats["strong_branching_lps"]
+    assert (compared > 0) == (candidates > 1)
+
+
+def _obeys(node, cls: int, route) -> bool:
+    """A route obeys a node's decisions (the test's own reading of them)."""
+    if any(node.forbidden[cls, t] for t in route):
+        return False
+    path = [0, *route]
+    for pos in range(1, len(path)):
+        if node.banned[path[pos - 1], path[pos]]:
+            return False
+    return all(node.successor[t] < 0 or (pos + 1 < len(route) and route[pos + 1]
+                                         == node.successor[t])
+               for pos, t in enumerate(route))
+
+
+def test_node_column_filter_agrees_with_reading_the_routes() -> None:
+    # The node's column filter, from the master's visit matrix or from the routes, keeps
+    # exactly the routes that obey its class-target bans, target bans, banned and forced arcs.
+    from etop.models import branching
+    from etop.models.master import RouteMaster
+    rng = np.random.default_rng(31)
+    n, classes = 9, 2
+    master = RouteMaster(np.ones(n), [1, 1])
+    for _ in range(1500):  # beyond the visit matrix's first capacity
+        size = int(rng.integers(1, 6))
+        master.add(int(rng.integers(classes)),
+                   tuple(int(t) for t in rng.choice(np.arange(1, n + 1), size, replace=False)))
+    kept = []
+    for trial in range(40):
+        node = branching.Node.root(n, [1, 1], 0.0)
+        for c, target in rng.integers(0, [classes, n + 1], (int(rng.integers(0, 3)), 2)):
+            if target:
+                node.forbidden[c, target] = True
+        if trial % 2:
+            branching._ban_target(node, int(rng.integers(1, n + 1)))
+        if trial % 3 == 0:
+            i, j = (int(v) for v in rng.choice(np.arange(1, n + 1), 2, replace=False))
+            branching._force_arc(node, i, j)
+            node.banned[int(rng.integers(0, n + 1)), int(rng.integers(1, n + 1))] = True
+        truth = np.array([_obeys(node, cls, route) for cls, route in master.columns])
+        assert np.array_equal(node.allows(master.columns, master.visits), truth), trial
+        assert np.array_equal(node.allows(master.columns), truth), trial
+        kept.append(truth.mean())
+    assert 0.0 < min(kept) < 1.0 and min(kept) < max(kept)
 
 
 def _route_value(values: np.ndarray, route, triples, duals, memories) -> float:
