@@ -87,8 +87,8 @@ SMOOTHING = 0.5
 #: With a time limit, the incumbent is polished once the root (its column generation, ng
 #: growth, cuts) has taken this share of the limit (long routes: it may never converge).
 POLISH_AT = 0.25
-#: Target splits strong branching compares at a node (the most fractional targets; 1: no
-#: strong branching, the most fractional target is the split).
+#: Splits strong branching compares at a node (of the first branching rule that applies,
+#: the most fractional quantities; 1: no strong branching, the most fractional is the split).
 STRONG_BRANCHING_CANDIDATES = 5
 
 

@@ -13,9 +13,9 @@ LP optimum (:func:`branch`):
 4. an arc's flow over all classes, depot arcs included (``banned`` / ``forced``).
 
 Once every class's route count, every target's service and class are integral and every arc
-flow is, the routes are the paths of the arc flows: the LP optimum is a plan. With rule 2,
-:func:`branch` offers several targets (the most fractional first); the search picks one by
-strong branching (:meth:`.BranchAndPrice.strong_branching`).
+flow is, the routes are the paths of the arc flows: the LP optimum is a plan. :func:`branch`
+offers several splits of the first rule that applies (the most fractional quantities
+first); the search picks one by strong branching (:meth:`.BranchAndPrice.strong_branching`).
 """
 
 from __future__ import annotations
@@ -127,19 +127,21 @@ def _force_arc(node: Node, i: int, j: int) -> None:
         node.banned[i, others] = True
 
 
-def _most_fractional(values: np.ndarray) -> int | None:
+def _most_fractional(values: np.ndarray, count: int) -> np.ndarray:
+    """Indices of up to ``count`` fractional entries of ``values``, the most fractional
+    first (ties: the lowest index)."""
     distance = np.abs(values - np.round(values))
-    index = int(np.argmax(distance)) if values.size else -1
-    return index if index >= 0 and distance[index] > FRACTIONAL else None
+    fractional = np.flatnonzero(distance > FRACTIONAL)
+    return fractional[np.argsort(-distance[fractional], kind="mergesort")][:count]
 
 
 def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: int,
            bound: float, candidates: int = 1) -> tuple[str, list[list[Node]]] | None:
     """The rule (``class``, ``target``, ``target_class`` or ``arc``) of the first rule that
-    finds a fractional quantity in the LP optimum ``z`` (by column), and its splits, each a
-    pair of children with ``bound``: one split, or with the ``target`` rule up to
-    ``candidates`` of them, the most fractional targets first (for strong branching to
-    choose from); None when nothing is fractional."""
+    finds a fractional quantity in the LP optimum ``z`` (by column), and up to
+    ``candidates`` of its splits, the most fractional quantities first (for strong branching
+    to choose from), each a pair of children with ``bound``; None when nothing is
+    fractional."""
     used = np.flatnonzero(z > FRACTIONAL)
     count = np.zeros(classes)
     by_class = np.zeros((classes, n + 1))
@@ -152,40 +154,38 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
             by_class[cls, target] += z[p]
             arcs[previous, target] = arcs.get((previous, target), 0.0) + z[p]
             previous = target
-    c = _most_fractional(count)
-    if c is not None:
+    splits = []
+    for c in _most_fractional(count, candidates):
         low, high = node.child(bound), node.child(bound)
         low.class_upper[c] = np.floor(count[c])
         high.class_lower[c] = np.ceil(count[c])
-        return "class", [[low, high]]
+        splits.append([low, high])
+    if splits:
+        return "class", splits
     served = by_class.sum(axis=0)
-    distance = np.abs(served - np.round(served))
-    fractional = np.flatnonzero(distance > FRACTIONAL)
-    if fractional.size:
-        splits = []
-        for target in fractional[np.argsort(-distance[fractional], kind="mergesort")][
-                :candidates]:
-            no, yes = node.child(bound), node.child(bound)
-            _ban_target(no, int(target))
-            yes.served[target - 1] = True
-            splits.append([no, yes])
+    for target in _most_fractional(served, candidates):
+        no, yes = node.child(bound), node.child(bound)
+        _ban_target(no, int(target))
+        yes.served[target - 1] = True
+        splits.append([no, yes])
+    if splits:
         return "target", splits
-    index = _most_fractional(by_class.ravel())
-    if index is not None:
-        c, target = divmod(index, n + 1)
+    for index in _most_fractional(by_class.ravel(), candidates):
+        c, target = divmod(int(index), n + 1)
         no, only = node.child(bound), node.child(bound)
         no.forbidden[c, target] = True
         only.forbidden[:, target] = True
         only.forbidden[c, target] = False
-        return "target_class", [[no, only]]
-    if arcs:
-        keys = list(arcs)
-        flows = np.array([arcs[key] for key in keys])
-        index = _most_fractional(flows)
-        if index is not None:
-            i, j = keys[index]
-            banned, forced = node.child(bound), node.child(bound)
-            banned.banned[i, j] = True
-            _force_arc(forced, i, j)
-            return "arc", [[banned, forced]]
+        splits.append([no, only])
+    if splits:
+        return "target_class", splits
+    keys = list(arcs)
+    for index in _most_fractional(np.array([arcs[key] for key in keys]), candidates):
+        i, j = keys[index]
+        banned, forced = node.child(bound), node.child(bound)
+        banned.banned[i, j] = True
+        _force_arc(forced, i, j)
+        splits.append([banned, forced])
+    if splits:
+        return "arc", splits
     return None

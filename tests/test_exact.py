@@ -271,6 +271,29 @@ def test_branch_and_price_alone_matches_brute_force_on_fractional_instances(
     assert (compared > 0) == (candidates > 1)
 
 
+def test_branch_offers_the_most_fractional_splits_first() -> None:
+    from etop.models import branching
+    columns = [(0, (1, 2)), (0, (2, 3)), (0, (1,)), (0, (4,))]
+    z = np.array([0.5, 0.2, 0.1, 0.2])  # one route in all; targets served .6, .7, .2, .2
+    node = branching.Node.root(4, [2], 100.0)
+    rule, splits = branching.branch(node, columns, z, 4, 1, 90.0, candidates=2)
+    assert rule == "target" and len(splits) == 2
+    for (no, yes), target in zip(splits, [1, 2], strict=True):  # 0.4, then 0.3 from 0 or 1
+        assert no.forbidden[:, target].all() and not yes.forbidden.any()
+        assert yes.served[target - 1] and yes.served.sum() == 1 and not no.served.any()
+        assert no.bound == yes.bound == 90.0 and no.depth == yes.depth == 1
+    rule, splits = branching.branch(node, columns, z, 4, 1, 90.0)
+    assert rule == "target" and len(splits) == 1 and splits[0][1].served[0]
+    # integral service, fractional arcs: arc splits (banned / forced)
+    columns = [(0, (1, 2)), (0, (2, 1)), (0, (3,))]
+    z = np.array([0.6, 0.4, 1.0])
+    rule, splits = branching.branch(branching.Node.root(3, [2], 9.0), columns, z, 3, 1, 9.0,
+                                    candidates=3)
+    assert rule == "arc" and len(splits) == 3
+    banned = {tuple(int(v) for v in np.argwhere(pair[0].banned)[0]) for pair in splits}
+    assert len(banned) == 3 and banned <= {(0, 1), (1, 2), (0, 2), (2, 1)}
+
+
 def _obeys(node, cls: int, route) -> bool:
     """A route obeys a node's decisions (the test's own reading of them)."""
     if any(node.forbidden[cls, t] for t in route):
