@@ -284,7 +284,11 @@ def test_a_researcher_recombines_the_parts_from_python():
 
 def test_stopping_criteria_compose():
     stop = criteria.AnyOf((criteria.MaxIterations(100), criteria.NoImprovement(3)))
-    assert [stop(i, 0.0, False) for i in range(3)] == [False, False, True]
+    # three iterations without a new best: the call before iteration 3 stops
+    assert [stop(i, 0.0, False) for i in range(4)] == [False, False, False, True]
+    patience = criteria.NoImprovement(2)
+    assert [patience(i, 0.0, i == 3) for i in range(7)] == [False, False, True, False,
+                                                            False, True, True]
     assert stop.progress(50, 0.0) == 0.5
     assert criteria.MaxRuntime(2.0).progress(0, 1.0) == 0.5
 
@@ -335,4 +339,4 @@ def test_patience_stops_the_search_after_iterations_without_a_new_best():
     patient = etop.solve(instance, "alns", seed=0, patience=50)
     assert etop.evaluate(instance, patient.routes).feasible
     assert full.stats["iterations"] == 5000
-    assert 49 <= patient.stats["iterations"] < 1000
+    assert 50 <= patient.stats["iterations"] < 1000

@@ -89,14 +89,17 @@ class MaxRuntime:
 
 @dataclass
 class NoImprovement:
-    """Stop after ``iterations`` iterations in a row without a new best."""
+    """Stop after ``iterations`` iterations in a row without a new best (``improved`` tells
+    whether the iteration before the call found one; the call before iteration 0 counts as
+    none)."""
 
     iterations: int
-    _since: int = field(default=0, repr=False)
+    _last: int = field(default=0, repr=False)  # iterations done when the last best came
 
     def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
-        self._since = 0 if improved else self._since + 1
-        return self._since >= self.iterations
+        if improved:
+            self._last = iteration
+        return iteration - self._last >= self.iterations
 
     def progress(self, iteration: int, seconds: float) -> float:
         return 0.0
