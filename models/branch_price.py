@@ -15,8 +15,10 @@ decisions (:mod:`.branching`). This module ties them together:
   could be part of a better plan (reduced profit at least ``incumbent + u - z_LP``, ``u``
   the greatest common divisor of integer rewards) and the set-packing MIP over them closes
   the node.
-* Otherwise the node is split (:func:`.branching.branch`); open nodes are explored best
-  bound first, and the global bound is the best open node's bound: valid at every moment.
+* Otherwise the node is split (:func:`.branching.branch`; strong branching picks among the
+  splits it offers, by their children's LPs over the columns at hand); open nodes are
+  explored best bound first, and the global bound is the best open node's bound: valid at
+  every moment.
 
 The incumbent is the best plan the evaluator accepts from: a warm start, the registered
 heuristic, an integral LP optimum, the set-packing MIP over the generated columns, an
@@ -718,8 +720,9 @@ class BranchAndPrice:
     def strong_branching(self, splits: list[list[Node]], parent_value: float) -> list[Node]:
         """The split whose children's LPs fall most, by the product of the two falls, each
         counted up to what prunes the child (the first split when there is one, or when
-        the clock stops the choice). A child's LP is estimated over the columns at hand,
-        without pricing: a lower estimate, used for the choice only, never as a bound."""
+        the clock or HiGHS stops the choice). A child's LP is estimated over the columns at
+        hand, without pricing: a lower estimate, used for the choice only, never as a
+        bound."""
         if len(splits) == 1:
             return splits[0]
         enough = max(parent_value - self.cutoff(), 0.0) + BOUND_EPS
@@ -728,10 +731,10 @@ class BranchAndPrice:
             score = 1.0
             for child in children:
                 value = self.restricted_lp_value(child)
-                if value is None:  # the clock: keep the best split so far
+                if value is None:  # the clock (or HiGHS failed): keep the best split so far
                     return best
+                self.stats["strong_branching_lps"] += 1
                 score *= min(max(parent_value - value, 0.0), enough) + BOUND_EPS
-            self.stats["strong_branching_lps"] += 2
             if score > best_score:
                 best, best_score = children, score
         return best
@@ -739,7 +742,8 @@ class BranchAndPrice:
     def restricted_lp_value(self, node: Node) -> float | None:
         """The master LP's value at ``node`` over the columns generated so far (an
         artificial's penalty counted: a node the columns cannot serve scores as pruned);
-        None when the clock stopped it. Leaves the master set to ``node``."""
+        None when the clock stopped it or HiGHS found no optimum. Leaves the master set to
+        ``node`` (every node's column generation sets its own rows and columns first)."""
         if self.clock.expired():
             return None
         self.master.set_rows(node.served.astype(np.float64), node.class_lower,

@@ -8,7 +8,7 @@ switches off the columns a node forbids. The split rules, tried in this order on
 LP optimum (:func:`branch`):
 
 1. the number of routes of a class (``<= floor`` / ``>= ceil``);
-2. whether a target is served (``not served`` / ``served``), the most fractional first;
+2. whether a target is served (``not served`` / ``served``);
 3. whether a target is served by a class (``not by c`` / ``only by c``);
 4. an arc's flow over all classes, depot arcs included (``banned`` / ``forced``).
 
@@ -142,6 +142,7 @@ def branch(node: Node, columns: list[Column], z: np.ndarray, n: int, classes: in
     ``candidates`` of its splits, the most fractional quantities first (for strong branching
     to choose from), each a pair of children with ``bound``; None when nothing is
     fractional."""
+    candidates = max(1, candidates)
     used = np.flatnonzero(z > FRACTIONAL)
     count = np.zeros(classes)
     by_class = np.zeros((classes, n + 1))

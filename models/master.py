@@ -22,6 +22,9 @@ import numpy as np
 
 from etop.packing import INF, Column, packing_model
 
+#: Columns the visit matrix has room for at first (it doubles when full).
+INITIAL_COLUMNS = 1024
+
 
 @dataclass(frozen=True)
 class Duals:
@@ -95,7 +98,7 @@ class RouteMaster:
         self._keys: set[Column] = set()
         # visits by column and vertex id (column 0 the depot, never visited), for the nodes'
         # vectorised column filters; rows beyond len(columns) are spare capacity
-        self._visits = np.zeros((1024, self.n + 1), dtype=np.bool_)
+        self._visits = np.zeros((INITIAL_COLUMNS, self.n + 1), dtype=np.bool_)
         self.triples: list[tuple[int, int, int]] = []
         self.cut_memory: list[frozenset[int]] = []  # by cut: its limited memory
 

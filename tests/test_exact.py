@@ -15,6 +15,8 @@ from etop import EtopError, Instance, evaluate
 from etop.evaluate import route_time
 
 QUICK = {"incumbent_iterations": 200}
+#: Instances whose root column generation settles (stops by rounding) before the LP optimum.
+SETTLING = ("small-07", "medium-tight-04", "p3.2.h")
 
 
 def _check(instance: Instance, result: etop.Result) -> None:
@@ -185,6 +187,34 @@ def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
             assert search.incumbent.reward == pytest.approx(optimum)
 
 
+def _search(instance: Instance):
+    """A branch-and-price search of ``instance`` without cuts and its root node."""
+    from etop.models.branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
+    from etop.models.branching import Node
+    clock = Clock(None)
+    search = BranchAndPrice(Problem(instance), Incumbent(instance, clock), clock,
+                            Settings(max_enumerated_routes=10**6, max_labels=10**6,
+                                     max_nodes=100, columns_per_class=40, cuts=False))
+    return search, Node.root(instance.n, search.problem.copies, instance.reachable_reward)
+
+
+@pytest.mark.parametrize("name", SETTLING)
+def test_a_settled_root_bound_rounds_as_the_lp_optimum(name: str) -> None:
+    # With integer rewards column generation may stop once the Lagrangian bound and the LP
+    # value round down to the same multiple of the reward unit: its bound is still valid
+    # (at least the LP optimum) and rounds as the LP optimum does, in fewer rounds.
+    instance = etop.suite_instance(name)
+    settling, root = _search(instance)
+    settled = settling.column_generation(root)
+    running_on, root = _search(instance)
+    full = running_on.column_generation(root, settle=False)
+    assert settled.converged and settled.settled
+    assert full.converged and not full.settled
+    assert settled.bound >= full.lp.value - 1e-6
+    assert settling.rounded(settled.bound) == running_on.rounded(full.lp.value)
+    assert settling.stats["cg_iterations"] < running_on.stats["cg_iterations"]
+
+
 def _small(name: str) -> Instance:
     return etop.suite_instance(name)
 
@@ -311,14 +341,15 @@ def test_node_column_filter_agrees_with_reading_the_routes() -> None:
     # The node's column filter, from the master's visit matrix or from the routes, keeps
     # exactly the routes that obey its class-target bans, target bans, banned and forced arcs.
     from etop.models import branching
-    from etop.models.master import RouteMaster
+    from etop.models.master import INITIAL_COLUMNS, RouteMaster
     rng = np.random.default_rng(31)
     n, classes = 9, 2
     master = RouteMaster(np.ones(n), [1, 1])
-    for _ in range(1500):  # beyond the visit matrix's first capacity
+    for _ in range(3000):
         size = int(rng.integers(1, 6))
         master.add(int(rng.integers(classes)),
                    tuple(int(t) for t in rng.choice(np.arange(1, n + 1), size, replace=False)))
+    assert len(master.columns) > INITIAL_COLUMNS  # the visit matrix grew
     kept = []
     for trial in range(40):
         node = branching.Node.root(n, [1, 1], 0.0)

@@ -97,7 +97,7 @@ class NoImprovement:
     _last: int = field(default=0, repr=False)  # iterations done when the last best came
 
     def __call__(self, iteration: int, seconds: float, improved: bool) -> bool:
-        if improved:
+        if improved or iteration == 0:  # (iteration 0: a new search, if it is reused)
             self._last = iteration
         return iteration - self._last >= self.iterations
 
