@@ -355,7 +355,7 @@ class BranchAndPrice:
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
-        master.set_columns(node.allows(master.columns, master.visits))
+        master.set_columns(node.allows(master.columns, master.visits, master.arcs))
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
         self.node_bound = bound = node.bound
@@ -748,6 +748,7 @@ class BranchAndPrice:
             return None
         self.master.set_rows(node.served.astype(np.float64), node.class_lower,
                              node.class_upper)
-        self.master.set_columns(node.allows(self.master.columns, self.master.visits))
+        self.master.set_columns(node.allows(self.master.columns, self.master.visits,
+                                                self.master.arcs))
         lp = self.master.solve(None if self.clock.limit is None else self.clock.remaining())
         return None if lp is None else lp.value

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .master import Column
+from .master import Column, ColumnArcs
 from .pricing import Restriction
 
 #: A quantity is fractional when it is this far from an integer.
@@ -78,10 +78,12 @@ class Node:
         restricted[:m, :m][self.banned] = np.inf
         return Restriction(allowed, restricted, can_end)
 
-    def allows(self, columns: list[Column], visits: np.ndarray | None = None) -> np.ndarray:
+    def allows(self, columns: list[Column], visits: np.ndarray | None = None,
+               arcs: ColumnArcs | None = None) -> np.ndarray:
         """Bool by column: the route obeys every decision of the node. ``visits`` (bool,
-        columns x n + 1: column p visits target i) speeds up the class-target check
-        (:attr:`RouteMaster.visits`); without it the routes are read."""
+        columns x n + 1: column p visits target i) and ``arcs`` (the columns' legs) are
+        :attr:`RouteMaster.visits` and :attr:`RouteMaster.arcs`; without them they are read
+        from the routes."""
         if visits is None:
             visits = np.zeros((len(columns), self.forbidden.shape[1]), dtype=np.bool_)
             for p, (_, route) in enumerate(columns):
@@ -94,19 +96,16 @@ class Node:
                 if self.forbidden[c].any():
                     mine = classes == c
                     ok[mine] = ~visits[mine][:, self.forbidden[c]].any(axis=1)
-        if not self.restricts_arcs:
+        if not self.restricts_arcs or not len(columns):
             return ok
-        for p in np.flatnonzero(ok):
-            route = columns[p][1]
-            previous = 0
-            for pos, target in enumerate(route):
-                nxt = route[pos + 1] if pos + 1 < len(route) else -1
-                if (self.banned[previous, target]
-                        or (self.successor[target] >= 0 and self.successor[target] != nxt)):
-                    ok[p] = False
-                    break
-                previous = target
-        return ok
+        if arcs is None:
+            arcs = ColumnArcs.of([route for _, route in columns])
+        # a leg is wrong when banned or when its tail's forced successor is another vertex;
+        # a route is wrong when one of its legs is, or when it ends where it must go on
+        forced = self.successor[arcs.tail]
+        wrong = self.banned[arcs.tail, arcs.head] | ((forced >= 0) & (forced != arcs.head))
+        last = arcs.head[np.append(arcs.start[1:], arcs.head.size) - 1]
+        return ok & ~np.logical_or.reduceat(wrong, arcs.start) & (self.successor[last] < 0)
 
 
 def _ban_target(node: Node, target: int) -> None:

@@ -22,8 +22,42 @@ import numpy as np
 
 from etop.packing import INF, Column, packing_model
 
-#: Columns the visit matrix has room for at first (it doubles when full).
+#: Columns the visit matrix and the arc lists have room for at first (they double when full).
 INITIAL_COLUMNS = 1024
+
+
+def _room(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` itself if it has ``size`` rows, else a copy with at least twice the rows."""
+    if size <= array.shape[0]:
+        return array
+    grown = np.zeros((max(size, 2 * array.shape[0]),) + array.shape[1:], dtype=array.dtype)
+    grown[: array.shape[0]] = array
+    return grown
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class ColumnArcs:
+    """The legs of every column, flat: column p's legs are ``start[p]`` up to ``start[p + 1]``
+    (or the end), leg ``k`` from vertex ``tail[k]`` (0: the depot) to ``head[k]``."""
+
+    tail: np.ndarray
+    head: np.ndarray
+    start: np.ndarray
+
+    @classmethod
+    def of(cls, routes: Sequence[Sequence[int]]) -> ColumnArcs:
+        lengths = np.array([len(route) for route in routes], dtype=np.int64)
+        start = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
+        head = np.fromiter((t for route in routes for t in route), dtype=np.int64,
+                           count=int(lengths.sum()))
+        tail = np.fromiter((t for route in routes for t in (0, *route[:-1])), dtype=np.int64,
+                           count=int(lengths.sum()))
+        return cls(tail, head, start[: len(routes)])
 
 
 @dataclass(frozen=True)
@@ -96,9 +130,14 @@ class RouteMaster:
         self.elementary: list[bool] = []
         self.retired: list[bool] = []  # columns switched off at every node
         self._keys: set[Column] = set()
-        # visits by column and vertex id (column 0 the depot, never visited), for the nodes'
-        # vectorised column filters; rows beyond len(columns) are spare capacity
+        # visits by column and vertex id (column 0 the depot, never visited) and the legs of
+        # every column, for the nodes' vectorised column filters; rows beyond the columns and
+        # legs so far are spare capacity
         self._visits = np.zeros((INITIAL_COLUMNS, self.n + 1), dtype=np.bool_)
+        self._tail = np.zeros(INITIAL_COLUMNS, dtype=np.int64)
+        self._head = np.zeros(INITIAL_COLUMNS, dtype=np.int64)
+        self._start = np.zeros(INITIAL_COLUMNS, dtype=np.int64)
+        self._legs = 0
         self.triples: list[tuple[int, int, int]] = []
         self.cut_memory: list[frozenset[int]] = []  # by cut: its limited memory
 
@@ -112,9 +151,16 @@ class RouteMaster:
         self.columns.append(key)
         visits = Counter(route)
         self.elementary.append(len(visits) == len(route))
-        if len(self.columns) > self._visits.shape[0]:
-            self._visits = np.concatenate([self._visits, np.zeros_like(self._visits)])
-        self._visits[len(self.columns) - 1, list(visits)] = True
+        p, legs = len(self.columns) - 1, self._legs
+        self._visits = _room(self._visits, p + 1)
+        self._visits[p, list(visits)] = True
+        self._start = _room(self._start, p + 1)
+        self._start[p] = legs
+        self._tail, self._head = _room(self._tail, legs + len(route)), _room(self._head,
+                                                                             legs + len(route))
+        self._tail[legs:legs + len(route)] = (0, *route[:-1])
+        self._head[legs:legs + len(route)] = route
+        self._legs += len(route)
         self.retired.append(False)
         index = [t - 1 for t in visits] + [self.n + cls]
         value = [float(k) for k in visits.values()] + [1.0]
@@ -131,9 +177,14 @@ class RouteMaster:
     @property
     def visits(self) -> np.ndarray:
         """Bool (columns x n + 1): column p visits the target of id i (read-only view)."""
-        view = self._visits[: len(self.columns)]
-        view.flags.writeable = False
-        return view
+        return _read_only(self._visits[: len(self.columns)])
+
+    @property
+    def arcs(self) -> ColumnArcs:
+        """Every column's legs (read-only views)."""
+        return ColumnArcs(_read_only(self._tail[: self._legs]),
+                          _read_only(self._head[: self._legs]),
+                          _read_only(self._start[: len(self.columns)]))
 
     def add_cut(self, triple: tuple[int, int, int], memory: frozenset[int]) -> None:
         """Add the subset-row cut on three targets (ids) with its limited ``memory`` (see
