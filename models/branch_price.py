@@ -280,6 +280,12 @@ class BranchAndPrice:
         if self.clock.limit is not None and self.clock.elapsed() >= POLISH_AT * self.clock.limit:
             self.polish_incumbent(phase)
 
+    def set_master_to(self, node: Node) -> None:
+        """The master's row bounds and enabled columns as ``node`` decides them."""
+        master = self.master
+        master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
+        master.set_columns(node.allows(master.columns, master.visits, master.arcs))
+
     def offer(self, plan: Plan | None) -> None:
         """Give ``plan`` to the incumbent; a new incumbent's routes join the master."""
         if self.incumbent.offer(plan):
@@ -354,8 +360,7 @@ class BranchAndPrice:
         pricing.)"""
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
-        master.set_rows(node.served.astype(np.float64), node.class_lower, node.class_upper)
-        master.set_columns(node.allows(master.columns, master.visits, master.arcs))
+        self.set_master_to(node)
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
         self.node_bound = bound = node.bound
@@ -746,9 +751,6 @@ class BranchAndPrice:
         ``node`` (every node's column generation sets its own rows and columns first)."""
         if self.clock.expired():
             return None
-        self.master.set_rows(node.served.astype(np.float64), node.class_lower,
-                             node.class_upper)
-        self.master.set_columns(node.allows(self.master.columns, self.master.visits,
-                                                self.master.arcs))
+        self.set_master_to(node)
         lp = self.master.solve(None if self.clock.limit is None else self.clock.remaining())
         return None if lp is None else lp.value

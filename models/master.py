@@ -156,11 +156,11 @@ class RouteMaster:
         self._visits[p, list(visits)] = True
         self._start = _room(self._start, p + 1)
         self._start[p] = legs
-        self._tail, self._head = _room(self._tail, legs + len(route)), _room(self._head,
-                                                                             legs + len(route))
-        self._tail[legs:legs + len(route)] = (0, *route[:-1])
-        self._head[legs:legs + len(route)] = route
         self._legs += len(route)
+        self._tail = _room(self._tail, self._legs)
+        self._head = _room(self._head, self._legs)
+        self._tail[legs:self._legs] = (0, *route[:-1])
+        self._head[legs:self._legs] = route
         self.retired.append(False)
         index = [t - 1 for t in visits] + [self.n + cls]
         value = [float(k) for k in visits.values()] + [1.0]

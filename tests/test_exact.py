@@ -145,27 +145,26 @@ def test_master_time_limit_counts_from_each_solve() -> None:
     assert master.solve(time_limit=0.2) is not None, f"after {solved} solves"
 
 
+def _search(instance: Instance):
+    """A branch-and-price search of ``instance`` without cuts and its root node."""
+    from etop.models.branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
+    from etop.models.branching import Node
+    clock = Clock(None)
+    search = BranchAndPrice(Problem(instance), Incumbent(instance, clock), clock,
+                            Settings(max_enumerated_routes=10**6, max_labels=10**6,
+                                     max_nodes=100, columns_per_class=40, cuts=False))
+    return search, Node.root(instance.n, search.problem.copies, instance.reachable_reward)
+
+
 def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
     # A node whose LP the smoothing center proved is enumerated at the center's prices, not
     # at the LP's duals: with threshold cutoff - L(prices), every route of a better plan must
     # be listed whatever the prices, so the packing over them finds the optimum.
-    from etop.models.branch_price import (
-        BranchAndPrice,
-        Clock,
-        Incumbent,
-        NodeResult,
-        Problem,
-        Settings,
-    )
-    from etop.models.branching import Node
+    from etop.models.branch_price import Incumbent, NodeResult
     from etop.models.master import Duals
     rng = np.random.default_rng(3)
     for instance, optimum in _fractional_tiny_instances(4, seed=31):
-        clock = Clock(None)
-        search = BranchAndPrice(Problem(instance), Incumbent(instance, clock), clock,
-                                Settings(max_enumerated_routes=10**6, max_labels=10**6,
-                                         max_nodes=100, columns_per_class=40, cuts=False))
-        root = Node.root(instance.n, search.problem.copies, instance.reachable_reward)
+        search, root = _search(instance)
         lp = search.column_generation(root).lp
         classes = instance.speed_classes()
         route_sets = [[tuple(t + 1 for t in range(instance.n) if mask >> t & 1)
@@ -179,23 +178,12 @@ def test_enumeration_at_any_prices_keeps_every_route_of_a_better_plan() -> None:
                                    for route in routes), default=0.0)
                               for c, routes in enumerate(route_sets)])
             bound = search.master.lagrangian_bound(prices, gains)
-            search.incumbent = Incumbent(instance, clock)
+            search.incumbent = Incumbent(instance, search.clock)
             # as if a plan one unit below the optimum were known: only optimal plans beat it
             search.incumbent.reward = optimum - instance.reward_unit
             result = NodeResult(bound, lp, True, prices, bound + 1e-6)
             assert search.enumerate_node(root, result, 10**6) is True
             assert search.incumbent.reward == pytest.approx(optimum)
-
-
-def _search(instance: Instance):
-    """A branch-and-price search of ``instance`` without cuts and its root node."""
-    from etop.models.branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
-    from etop.models.branching import Node
-    clock = Clock(None)
-    search = BranchAndPrice(Problem(instance), Incumbent(instance, clock), clock,
-                            Settings(max_enumerated_routes=10**6, max_labels=10**6,
-                                     max_nodes=100, columns_per_class=40, cuts=False))
-    return search, Node.root(instance.n, search.problem.copies, instance.reachable_reward)
 
 
 @pytest.mark.parametrize("name", SETTLING)
