@@ -16,7 +16,9 @@ reach it in time are kept.
   matched by one of ``a``. Mode :data:`HEURISTIC` ignores memory and cut state (fast, not
   exact); mode :data:`ENUMERATE` keeps, of two labels with the same vertex, memory and cut
   state, only one that is faster and at least as profitable (so it outputs every route set
-  above the threshold, in at least one order).
+  above the threshold, in at least one order). Most new labels are dominated (on Chao's
+  set 4, over nine in ten), so the scan is the hot loop: the live labels of a vertex lie
+  contiguously in a bucket (id, time, profit, memory) and are scanned newest first.
 * **Completion bound.** A label is dropped when its profit plus a fractional-knapsack bound
   on what any extension can still add cannot beat the threshold: the bound packs the targets
   outside the memory that are still reachable, each weighing its service time plus its
@@ -61,6 +63,8 @@ CLOCK_EVERY = 512
 JOIN_CLOCK_EVERY = 1 << 15
 #: Initial capacity of the label arrays (they double when full).
 INITIAL_LABELS = 4096
+#: Initial slots of a vertex's bucket (see :func:`label_routes`; a full bucket doubles).
+BUCKET_SLOTS = 16
 
 
 def bitset_words(n: int) -> int:
@@ -90,6 +94,15 @@ def _grow(array, size):
     return bigger
 
 
+#: De Bruijn table: the index of a 64-bit word's single set bit ``b`` is
+#: ``_BIT_INDEX[(b * _DE_BRUIJN) >> 58]`` (a loop over the bits took up to 64 steps).
+_DE_BRUIJN = np.uint64(0x03F79D71B4CB0A89)
+_BIT_INDEX = np.zeros(64, dtype=np.int64)
+for _bit in range(64):
+    _BIT_INDEX[((1 << _bit) * 0x03F79D71B4CB0A89 % (1 << 64)) >> 58] = _bit
+del _bit
+
+
 @numba.njit(cache=True)
 def _cut_loss(mine, theirs, cut_dual, shared=False):
     """The duals of the cuts whose state bit ``mine`` has and ``theirs`` has not: what the
@@ -100,12 +113,17 @@ def _cut_loss(mine, theirs, cut_dual, shared=False):
         extra = (mine[w] & theirs[w]) if shared else (mine[w] & ~theirs[w])
         while extra:
             low = extra & (~extra + np.uint64(1))
-            bit = 0
-            while (np.uint64(1) << np.uint64(bit)) != low:
-                bit += 1
-            loss += cut_dual[w * 64 + bit]
+            loss += cut_dual[w * 64 + _BIT_INDEX[(low * _DE_BRUIJN) >> np.uint64(58)]]
             extra ^= low
     return loss
+
+
+@numba.njit(cache=True)
+def _copy_slot(ids, times, profits, memories, source, target):
+    """Slot ``source`` of the bucket pool to slot ``target``."""
+    ids[target], times[target], profits[target] = ids[source], times[source], profits[source]
+    for w in range(memories.shape[1]):
+        memories[target, w] = memories[source, w]
 
 
 @numba.njit(cache=True, inline="always")
@@ -209,8 +227,16 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     lab_mem = np.zeros((capacity, words), dtype=np.uint64)
     lab_cut = np.zeros((capacity, cut_words), dtype=np.uint64)
     lab_alive = np.ones(capacity, dtype=np.bool_)
-    lab_next = np.full(capacity, -1, dtype=np.int32)  # next label at the same vertex
-    head = np.full(V, -1, dtype=np.int32)
+    # The live labels of each vertex, contiguous for the dominance scan: a bucket per vertex
+    # in one pool (ids, times, profits, memories); a full bucket moves to the end, doubled.
+    seg_start = np.arange(V, dtype=np.int64) * BUCKET_SLOTS
+    seg_cap = np.full(V, BUCKET_SLOTS, dtype=np.int64)
+    seg_n = np.zeros(V, dtype=np.int64)
+    pool_used = V * BUCKET_SLOTS
+    pool_id = np.empty(pool_used, dtype=np.int32)
+    pool_t = np.empty(pool_used)
+    pool_p = np.empty(pool_used)
+    pool_mem = np.empty((pool_used, words), dtype=np.uint64)
     count = 1
     out = np.empty(1024, dtype=np.int64)
     n_out = 0
@@ -261,7 +287,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             reach = p2 + max(0.0, limit - t2 - min_end) * best_ratio
             if _below(reach, threshold, adaptive):
                 continue
-            # dominance against the labels at j (dead ones are unlinked on the way)
+            # dominance against the labels at j
             dominated = False
             key = np.int64(0)
             if mode == ENUMERATE:
@@ -285,46 +311,44 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
                     if same and t2 <= lab_t[c] and p2 >= lab_p[c]:
                         lab_alive[c] = False  # the new label replaces its twin
             else:
-                prev = -1
-                c = head[j]
-                while c >= 0:
-                    if not lab_alive[c]:
-                        nxt = lab_next[c]
-                        if prev < 0:
-                            head[j] = nxt
-                        else:
-                            lab_next[prev] = nxt
-                        c = nxt
-                        continue
-                    tc, pc = lab_t[c], lab_p[c]
+                # newest first (they are the likeliest to dominate); a label that leaves
+                # takes the bucket's last slot, one already looked at
+                base_j = seg_start[j]
+                stop = base_j + seg_n[j]
+                for k in range(stop - 1, base_j - 1, -1):
+                    tc, pc = pool_t[k], pool_p[k]
+                    killed = False
                     if mode == HEURISTIC:
                         if tc <= t2 and pc >= p2:
                             dominated = True
                             break
-                        if t2 <= tc and p2 >= pc:
-                            lab_alive[c] = False
+                        killed = t2 <= tc and p2 >= pc
                     else:
                         # c dominates the new label?
                         if tc <= t2 and pc >= p2:
                             subset = True
                             for w in range(words):
-                                if lab_mem[c, w] & ~memory[w]:
+                                if pool_mem[k, w] & ~memory[w]:
                                     subset = False
                                     break
-                            if subset and pc - _cut_loss(lab_cut[c], state, cut_dual) >= p2:
-                                    dominated = True
-                                    break
+                            if subset and pc - _cut_loss(lab_cut[pool_id[k]], state,
+                                                         cut_dual) >= p2:
+                                dominated = True
+                                break
                         # the new label dominates c?
                         if t2 <= tc and p2 >= pc:
                             subset = True
                             for w in range(words):
-                                if memory[w] & ~lab_mem[c, w]:
+                                if memory[w] & ~pool_mem[k, w]:
                                     subset = False
                                     break
-                            if subset and p2 - _cut_loss(state, lab_cut[c], cut_dual) >= pc:
-                                    lab_alive[c] = False
-                    prev = c
-                    c = lab_next[c]
+                            killed = subset and p2 - _cut_loss(
+                                state, lab_cut[pool_id[k]], cut_dual) >= pc
+                    if killed:
+                        lab_alive[pool_id[k]] = False
+                        stop -= 1
+                        _copy_slot(pool_id, pool_t, pool_p, pool_mem, stop, k)
+                seg_n[j] = stop - base_j
             if dominated:
                 continue
             if count >= max_labels:
@@ -334,13 +358,27 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
                 lab_v, lab_par = _grow(lab_v, count + 1), _grow(lab_par, count + 1)
                 lab_t, lab_p = _grow(lab_t, count + 1), _grow(lab_p, count + 1)
                 lab_mem, lab_cut = _grow(lab_mem, count + 1), _grow(lab_cut, count + 1)
-                lab_alive, lab_next = _grow(lab_alive, count + 1), _grow(lab_next, count + 1)
+                lab_alive = _grow(lab_alive, count + 1)
             lab_v[count], lab_par[count], lab_t[count], lab_p[count] = j, a, t2, p2
             lab_mem[count] = memory
             lab_cut[count] = state
             lab_alive[count] = True
-            lab_next[count] = head[j]
-            head[j] = count
+            if mode != ENUMERATE:
+                if seg_n[j] == seg_cap[j]:  # the bucket moves to the pool's end, twice as big
+                    size = 2 * seg_cap[j]
+                    if pool_used + size > pool_id.size:
+                        room = pool_used + size
+                        pool_id, pool_t = _grow(pool_id, room), _grow(pool_t, room)
+                        pool_p, pool_mem = _grow(pool_p, room), _grow(pool_mem, room)
+                    for q in range(seg_n[j]):
+                        _copy_slot(pool_id, pool_t, pool_p, pool_mem, seg_start[j] + q,
+                                   pool_used + q)
+                    seg_start[j], seg_cap[j] = pool_used, size
+                    pool_used += size
+                slot = seg_start[j] + seg_n[j]
+                pool_id[slot], pool_t[slot], pool_p[slot] = count, t2, p2
+                pool_mem[slot] = memory
+                seg_n[j] += 1
             if mode == ENUMERATE:
                 twins[key] = count
             if t2 <= extend_limit:
