@@ -148,9 +148,11 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     outcome, tree_bound = search.run(reachable_reward)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
+    bound = min(reachable_reward, tree_bound)
     if stats["root_bound"] is not None:
         stats["bound_source"] = "root_lp" if stats["nodes"] <= 1 else "tree"
-    bound = min(reachable_reward, tree_bound)
+    elif bound < reachable_reward:
+        stats["bound_source"] = "lagrangian"  # the root's column generation never converged
     if outcome == "optimal" or incumbent.reward >= bound - 1e-9:
         if incumbent.reward >= reachable_reward - 1e-9:
             stats["proof"] = "collect_all"

@@ -751,3 +751,16 @@ def test_a_root_still_converging_at_polish_at_gets_the_second_heuristic_call(
     result = etop.solve(instance, "exact", incumbent_method="recording-warm", time_limit=20.0)
     _check(instance, result)
     assert len(calls) == 1 and 0 < calls[0] <= 2.0
+
+
+def test_a_root_stopped_before_its_lp_is_proven_reports_its_lagrangian_bound() -> None:
+    # A label limit stops the root's column generation of Chao's p4.2.h before its LP is
+    # proven; the exact rounds before it still bound every route: the bound lies below the
+    # reachable reward, holds the best-known value, and names where it comes from.
+    from etop import chao
+    instance = etop.suite_instance("p4.2.h")
+    result = etop.solve(instance, "exact", max_labels=60_000, incumbent_method="greedy")
+    _check(instance, result)
+    assert result.status == "feasible" and result.stats["root_bound"] is None
+    assert result.stats["bound_source"] == "lagrangian"
+    assert chao.best_known("p4.2.h") <= result.bound < instance.reachable_reward
