@@ -1,13 +1,18 @@
-"""Seconds of the exact solver's labelling on Chao instances with long routes.
+"""Seconds of the exact solver's pricing calls on Chao instances with long routes.
 
 Two measurements, both deterministic (work limits only, no time limit), so that two commits
 can be compared:
 
+Each figure is the seconds of whole ``ClassPricer`` calls (both labelling directions, the
+join, decoding the routes), one run each: differences of a few per cent are within the
+machine's noise.
+
 * **one call at fixed prices**: one exact pricing call per instance and price level ``s``,
   each target's value being ``(1 - s) x`` its reward (no cuts): the heavy calls of a root
   whose routes hold 25-50 targets;
-* **whole solves**: ``etop.solve(instance, "exact")``, the labelling's seconds summed over
-  every ``ClassPricer.price`` and ``ClassPricer.enumerate`` call (the same tree on two commits
+* **whole solves**: ``etop.solve(instance, "exact")``, the seconds summed over every
+  ``ClassPricer.price`` and ``ClassPricer.enumerate`` call (heuristic, exact, relaxed,
+  enumeration) (the same tree on two commits
   gives the same calls).
 
 The kernels are compiled before the first measurement.

@@ -255,6 +255,7 @@ class BranchAndPrice:
         self.unresolved: list[float] = []  # bounds of nodes a label limit left open
         self.node_bound = math.inf  # the best bound column generation found for its node
         self.root_enumerated = False  # the root's enumeration closed the tree
+        self.root_converged = False  # the root's first column generation proved its LP
         self.failed_enumeration_gap = math.inf
         self.last_column_mip = math.inf if clock.limit is None else 0.0
 
@@ -652,6 +653,7 @@ class BranchAndPrice:
         self.clock.phase("root_column_generation" if is_root else "tree")
         if result is not None and result.converged:  # kept whatever stops what follows
             node.bound = min(node.bound, result.bound)
+            self.root_converged |= is_root
         if result is not None and is_root:
             # (at the root only: grown neighbourhoods slow every later pricing, and at nodes
             # that cost more than the weaker bounds of their cycles; p3.2.p: 71 nodes and

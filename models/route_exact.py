@@ -149,7 +149,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
     bound = min(reachable_reward, tree_bound)
-    if stats["root_bound"] is not None:
+    if stats["root_bound"] is not None or search.root_converged:
+        # (a root LP proven before its ng growth or cuts stopped still bounds the instance)
         stats["bound_source"] = "root_lp" if stats["nodes"] <= 1 else "tree"
     elif bound < reachable_reward:
         stats["bound_source"] = "lagrangian"  # the root's column generation never converged
