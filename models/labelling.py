@@ -17,9 +17,9 @@ reach it in time are kept.
   exact); mode :data:`ENUMERATE` keeps, of two labels with the same vertex, memory and cut
   state, only one that is faster and at least as profitable (so it outputs every route set
   above the threshold, in at least one order). On long routes most new labels are dominated,
-  so the scan is the hot loop: the live labels of a vertex lie
-  contiguously in a bucket (id, time, profit, memory), scanned from its end (mostly newest
-  first: a label that leaves takes the last slot).
+  so the scan is the hot loop: the live labels of a vertex lie contiguously in a bucket (id,
+  time, profit, memory), scanned from its end (mostly newest first: a label that leaves
+  takes the last slot).
 * **Completion bound.** A label is dropped when its profit plus a fractional-knapsack bound
   on what any extension can still add cannot beat the threshold: the bound packs the targets
   outside the memory that are still reachable, each weighing its service time plus its
