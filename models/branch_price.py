@@ -497,6 +497,7 @@ class BranchAndPrice:
                 return self.column_generation(node, may_polish=True)
             self.stats["ng_growth_rounds"] += 1
             result = grown
+            node.bound = min(node.bound, result.bound)  # a tighter relaxation's valid bound
         return result
 
     def strengthen_root(self, root: Node, result: NodeResult) -> NodeResult | None:
@@ -518,6 +519,8 @@ class BranchAndPrice:
             result = self.column_generation(root, deadline=started + budget)
             budget -= time.perf_counter() - started
             self.clock.phase("cuts")
+            if result is not None:  # valid with the cuts: kept if the clock stops what follows
+                root.bound = min(root.bound, result.bound)
             if result is None and self.clock.expired():
                 return None
             if result is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import time
 
 import highspy
@@ -764,3 +765,30 @@ def test_a_root_stopped_before_its_lp_is_proven_reports_its_lagrangian_bound() -
     assert result.status == "feasible" and result.stats["root_bound"] is None
     assert result.stats["bound_source"] == "lagrangian"
     assert chao.best_known("p4.2.h") <= result.bound < instance.reachable_reward
+
+
+def test_a_clock_that_stops_the_root_cuts_keeps_the_bound_of_the_grown_lp(monkeypatch) -> None:
+    # Chao's p2.2.k: ng growth tightens the root LP before cuts are separated. The clock
+    # runs out during the first cut round (simulated): the bound returned must still be the
+    # LP after the growth (lp_bound), not the first column generation's weaker one.
+    from etop.models.branch_price import BranchAndPrice, Clock
+    from etop.solvers import get_solver
+    get_solver("exact").prepare()  # its warm-up solve separates cuts too
+    real = BranchAndPrice.column_generation
+    stopped = []
+
+    def column_generation(self, node, *args, **kwargs):
+        if self.master.triples:  # a cut round: the clock runs out as it starts
+            stopped.append(True)
+            return real(self, node, deadline=0.0)
+        return real(self, node, *args, **kwargs)
+
+    monkeypatch.setattr(BranchAndPrice, "column_generation", column_generation)
+    monkeypatch.setattr(Clock, "expired", lambda self: bool(stopped))
+    instance = etop.suite_instance("p2.2.k")
+    result = etop.solve(instance, "exact", incumbent_method="greedy")
+    _check(instance, result)
+    assert stopped and result.status == "time_limit"
+    assert result.stats["ng_growth_rounds"] > 0 and result.stats["lp_bound"] is not None
+    unit = instance.reward_unit  # (5 on p2.2.k: bounds are multiples of it)
+    assert result.bound == unit * math.floor((result.stats["lp_bound"] + 1e-6) / unit)
