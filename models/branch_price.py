@@ -345,6 +345,16 @@ class BranchAndPrice:
 
     def column_generation(self, node: Node, deadline: float = math.inf, settle: bool = True,
                           may_polish: bool = False) -> NodeResult | None:
+        """:meth:`_column_generation`; a result's bound, valid for the node, also tightens
+        ``node.bound``, so a later step the clock stops (an ng growth or cut round at the
+        root) keeps it."""
+        result = self._column_generation(node, deadline, settle, may_polish)
+        if result is not None:
+            node.bound = min(node.bound, result.bound)
+        return result
+
+    def _column_generation(self, node: Node, deadline: float, settle: bool,
+                           may_polish: bool) -> NodeResult | None:
         """Solve the node's LP; None when the clock, ``deadline`` (a ``perf_counter`` value)
         or a label limit stopped the pricing. ``settle``: with integer rewards, stop as soon
         as the LP optimum's rounded value is known (see below); ``may_polish``: the
@@ -497,7 +507,6 @@ class BranchAndPrice:
                 return self.column_generation(node, may_polish=True)
             self.stats["ng_growth_rounds"] += 1
             result = grown
-            node.bound = min(node.bound, result.bound)  # a tighter relaxation's valid bound
         return result
 
     def strengthen_root(self, root: Node, result: NodeResult) -> NodeResult | None:
@@ -519,8 +528,6 @@ class BranchAndPrice:
             result = self.column_generation(root, deadline=started + budget)
             budget -= time.perf_counter() - started
             self.clock.phase("cuts")
-            if result is not None:  # valid with the cuts: kept if the clock stops what follows
-                root.bound = min(root.bound, result.bound)
             if result is None and self.clock.expired():
                 return None
             if result is None:
@@ -654,8 +661,7 @@ class BranchAndPrice:
         is_root = node.depth == 0
         result = self.column_generation(node, may_polish=is_root)
         self.clock.phase("root_column_generation" if is_root else "tree")
-        if result is not None and result.converged:  # kept whatever stops what follows
-            node.bound = min(node.bound, result.bound)
+        if result is not None and result.converged:
             self.root_converged |= is_root
         if result is not None and is_root:
             # (at the root only: grown neighbourhoods slow every later pricing, and at nodes
@@ -668,7 +674,6 @@ class BranchAndPrice:
         if result is None:  # stopped: what column generation bounded still holds
             node.bound = min(node.bound, self.node_bound)
             return None
-        node.bound = min(node.bound, result.bound)
         if is_root:
             self.stats["root_bound"] = round(result.bound, 6)
         plan = self.integral_plan(result.lp) if result.converged else None
@@ -699,7 +704,6 @@ class BranchAndPrice:
                 if result is None:
                     node.bound = min(node.bound, self.node_bound)
                     return None
-                node.bound = min(node.bound, result.bound)
                 if is_root:
                     self.stats["root_bound"] = round(node.bound, 6)
                 if self.rounded(node.bound) < self.cutoff() or not result.converged:

@@ -100,7 +100,7 @@ def _grow(array, size):
 _DE_BRUIJN = np.uint64(0x03F79D71B4CB0A89)
 _BIT_INDEX = np.zeros(64, dtype=np.int64)
 for _bit in range(64):
-    _BIT_INDEX[((1 << _bit) * 0x03F79D71B4CB0A89 % (1 << 64)) >> 58] = _bit
+    _BIT_INDEX[((1 << _bit) * int(_DE_BRUIJN) % (1 << 64)) >> 58] = _bit
 del _bit
 
 
