@@ -589,17 +589,20 @@ class BranchAndPrice:
         values = self._values(prices)
         cuts = self._cut_view(prices)
         pool: list[Column] = []
+        cap = self.settings.max_enumerated_routes
+        truncated = False
         for c, pricer in enumerate(self.problem.pricers):
             restriction = node.restriction(c, pricer.reachable, pricer.travel)
-            complete, routes = pricer.enumerate(values, prices.mu[c], threshold,
-                                                restriction=restriction, cuts=cuts,
-                                                max_labels=label_cap,
-                                                deadline=self.clock.deadline)
+            complete, routes, truncated = pricer.enumerate(
+                values, prices.mu[c], threshold, restriction=restriction, cuts=cuts,
+                max_labels=label_cap, max_routes=cap, deadline=self.clock.deadline)
             pool.extend((c, route) for route in routes)
             self.stats["enumerated_routes"] = max(self.stats["enumerated_routes"], len(pool))
             if not complete or self.clock.expired():
                 return None
-        if len(pool) > self.settings.max_enumerated_routes:
+            if truncated:
+                break
+        if truncated or len(pool) > cap:
             self.pack_best_routes(pool, values, prices.mu)
             return None
         proven, _, chosen = solve_packing(

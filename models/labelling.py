@@ -51,6 +51,7 @@ import numpy as np
 PRICE = 0  # exact pricing: the best route is found whenever the status is COMPLETE
 HEURISTIC = 1  # dominance on time and profit only: good routes fast, no guarantee
 ENUMERATE = 2  # every route whose profit reaches the threshold
+BOUNDS = 3  # dominance as PRICE, a fixed threshold, no output: completion tables
 
 #: Status codes of :func:`label_routes`.
 COMPLETE = 0  # every label was explored
@@ -182,9 +183,53 @@ def _knapsack_order(T, service, profit, allowed, end_leg):
 
 
 @numba.njit(cache=True)
+def _table_value(ptr, key, best, j, room):
+    """The best value of a completion table's entries at vertex ``j`` whose key is at most
+    ``room`` (``-inf`` if none)."""
+    lo, hi = ptr[j], ptr[j + 1]
+    while lo < hi:  # the first entry whose key exceeds room
+        mid = (lo + hi) // 2
+        if key[mid] <= room:
+            lo = mid + 1
+        else:
+            hi = mid
+    return best[lo - 1] if lo > ptr[j] else -np.inf
+
+
+def completion_table(labels: tuple, service: np.ndarray, profit: np.ndarray,
+                     slack: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A completion table from the label arrays of a :data:`BOUNDS` labelling (``labels`` as
+    :func:`label_routes` returns them): by vertex ``j``, its live labels by increasing key
+    ``time - service[j]`` with the best ``profit - profit[j]`` up to each (``slack`` added to
+    the keys' comparison by lowering them). A label of the other direction at ``j`` with time
+    ``t`` joins one of these with key at most ``limit - t`` into a route (``j`` counted once),
+    and every route through ``j`` is so bounded: a dominated label is matched by a live one.
+    Returns ``(ptr, key, best)``, ``ptr`` by vertex id (V + 1 entries)."""
+    last, _, times, profits, _, _, alive = labels
+    live = np.flatnonzero(alive[1:]) + 1
+    vertex = last[live]
+    key = times[live] - service[vertex] - slack
+    order = np.lexsort((key, vertex))
+    vertex, key = vertex[order], key[order]
+    value = profits[live][order] - profit[vertex]
+    ptr = np.zeros(service.size + 1, dtype=np.int64)
+    np.add.at(ptr, vertex + 1, 1)
+    ptr = np.cumsum(ptr)
+    best = value.copy()
+    for v in range(service.size):  # running maximum within each vertex's entries
+        lo, hi = ptr[v], ptr[v + 1]
+        if hi > lo:
+            best[lo:hi] = np.maximum.accumulate(value[lo:hi])
+    return ptr, np.ascontiguousarray(key), best
+
+
+NO_TABLE = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
+
+
+@numba.njit(cache=True)
 def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
                  cut_idx, cut_dual, cut_keep, n_cuts, threshold, mode, max_labels, deadline,
-                 extend_limit=np.inf):
+                 extend_limit, table_ptr, table_time, table_best):
     """Grow the routes of one class whose profit can exceed ``threshold``.
 
     ``T`` (V x V) leg times (``inf`` for a forbidden arc), ``T_full`` the same without
@@ -202,7 +247,12 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     ``threshold`` and the best profit found (the maximum is still found exactly) and routes
     with a profit above it are output; in :data:`ENUMERATE` mode every route with profit at
     least ``threshold``. A label whose time exceeds ``extend_limit`` is kept (and output) but
-    not extended: one half of a bidirectional labelling (see :func:`join_labels`).
+    not extended: one half of a bidirectional labelling (see :func:`join_labels`). Mode
+    :data:`BOUNDS` prunes and dominates as :data:`PRICE` against a fixed threshold and
+    outputs nothing: its live labels make a completion table (:func:`completion_table`).
+    ``table_ptr`` (empty: none) is such a table of the opposite direction: a new label at
+    ``j`` with time ``t`` and profit ``p`` is dropped when ``p`` plus the table's best value at
+    ``j`` within ``limit - t`` cannot reach the threshold.
 
     Returns ``(status, best, threshold, out, labels)``: ``best`` the largest route profit seen
     (``-inf`` if none), ``threshold`` the final (risen) threshold, ``out`` the output labels,
@@ -213,7 +263,8 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     n_vertices = allowed.size
     words = ng.shape[1]
     cut_words = n_cuts // 64 + 1
-    adaptive = mode != ENUMERATE
+    adaptive = mode != ENUMERATE and mode != BOUNDS
+    tabled = table_ptr.size > 0
     order, weight, min_end = _knapsack_order(T_full, service, profit, allowed, end_leg)
     best_ratio = 0.0
     if order.size:
@@ -286,6 +337,9 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
             b = j - 1
             memory[b >> 6] |= np.uint64(1) << np.uint64(b & 63)
             reach = p2 + max(0.0, limit - t2 - min_end) * best_ratio
+            if tabled:
+                reach = min(reach, p2 + _table_value(table_ptr, table_time, table_best, j,
+                                                     limit - t2))
             if _below(reach, threshold, adaptive):
                 continue
             # dominance against the labels at j
@@ -384,7 +438,7 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
                 twins[key] = count
             if t2 <= extend_limit:
                 heapq.heappush(heap, (t2, np.int64(count)))
-            if can_end[j]:
+            if can_end[j] and mode != BOUNDS:
                 if not _below(p2, threshold, adaptive):
                     if n_out >= out.size:
                         out = _grow(out, n_out + 1)

@@ -15,11 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .labelling import (
+    BOUNDS,
     COMPLETE,
     ENUMERATE,
     HEURISTIC,
+    NO_TABLE,
     PRICE,
     bitset_words,
+    completion_table,
     join_labels,
     label_routes,
     trace_pairs,
@@ -32,6 +35,8 @@ from .labelling import (
 NG_SIZE = 3
 #: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
 NG_MAX = 24
+#: Completion-table keys are lowered by this share of the time limit: rounding never prunes.
+TABLE_SLACK = 1e-9
 #: Exact pricing grows routes from both ends to half the time limit and joins the halves.
 BIDIRECTIONAL = True
 
@@ -203,6 +208,40 @@ class ClassPricer:
                       & (np.uint64(1) << np.uint64((t - 1) & 63))} | {target}
         return True
 
+    def _reverse_graph(self, restriction: Restriction, travel: np.ndarray) -> np.ndarray:
+        """The reversed graph of the backward labelling: its root's legs are the last legs
+        (to the end point, or 0 where a route may stop), its "last legs" the legs from the
+        depot."""
+        if restriction.travel is None and restriction.can_end.all():
+            return self.travel_reversed  # the node changes no arc: the solve's own copy
+        reverse = travel.T.copy()
+        reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
+        reverse[0, 0] = np.inf
+        return reverse
+
+    def _completion_tables(self, values, base, restriction, max_labels, deadline):
+        """Completion tables for an enumeration with threshold ``base``: ``(of the suffixes,
+        of the prefixes)``, each from a whole-length ng-route labelling without cuts (cut
+        duals only lower a route's value, a longer memory only forbids more; so each bounds
+        the elementary routes' halves with their cuts); ``(NO_TABLE, NO_TABLE)`` when a
+        limit stopped either."""
+        travel = self.travel if restriction.travel is None else restriction.travel
+        cuts = self.no_cuts
+        tables = []
+        for graph, graph_full, can_end, end_leg in (
+                (self._reverse_graph(restriction, travel), self.travel_reversed,
+                 np.isfinite(travel[0]), self.travel[0]),
+                (travel, self.travel, restriction.can_end, self.end_leg)):
+            status, _, _, _, labels = label_routes(
+                graph, graph_full, self.service, values, restriction.allowed, can_end,
+                end_leg, self.limit, self.ng, cuts.ptr, cuts.index, cuts.dual, cuts.keep, 0,
+                base, BOUNDS, int(max_labels), float(deadline), np.inf, *NO_TABLE)
+            if status != COMPLETE:
+                return NO_TABLE, NO_TABLE
+            tables.append(completion_table(labels, self.service, values,
+                                           TABLE_SLACK * self.limit))
+        return tables[0], tables[1]
+
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
                deadline, neighbourhoods, max_joins) -> Labelling:
         """One labelling call; ``max_joins`` caps the joined routes: pricing keeps the most
@@ -217,31 +256,27 @@ class ClassPricer:
         base = float(offset + threshold)
         bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
+        suffixes, prefixes = NO_TABLE, NO_TABLE
+        if mode == ENUMERATE:
+            suffixes, prefixes = self._completion_tables(values, base, restriction,
+                                                         max_labels, deadline)
 
-        def grow(graph, graph_full, can_end, end_leg, entry_threshold, extend_limit):
+        def grow(graph, graph_full, can_end, end_leg, entry_threshold, extend_limit, table):
             return label_routes(graph, graph_full, self.service, values, allowed, can_end,
                                 end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index,
                                 cuts.dual, cuts.keep, cuts.dual.size, entry_threshold, mode,
-                                int(max_labels), float(deadline), extend_limit)
+                                int(max_labels), float(deadline), extend_limit, *table)
 
         status, best, risen, out, forward = grow(travel, self.travel, restriction.can_end,
-                                                 self.end_leg, base, half)
+                                                 self.end_leg, base, half, suffixes)
         none = np.zeros(out.size, dtype=np.int64)
         result = Labelling(status, best, out, none, forward[3][out], forward, forward)
         if not bidirectional or status != COMPLETE:
             return result
-        # The second half: suffixes grown from the end on the reversed graph, whose root's
-        # legs are the last legs (to the end point, or 0 where a route may stop) and whose
-        # "last legs" are the legs from the depot.
-        if restriction.travel is None and restriction.can_end.all():
-            reverse = self.travel_reversed  # the node changes no arc: the solve's own copy
-        else:
-            reverse = travel.T.copy()
-            reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
-            reverse[0, 0] = np.inf
+        # The second half: suffixes grown from the end on the reversed graph.
         status, best_b, risen_b, out_b, backward = grow(
-            reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0], risen,
-            self.limit - half)
+            self._reverse_graph(restriction, travel), self.travel_reversed,
+            np.isfinite(travel[0]), self.travel[0], risen, self.limit - half, prefixes)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,
                              backward)
@@ -291,21 +326,28 @@ class ClassPricer:
 
     def enumerate(self, values: np.ndarray, offset: float, threshold: float, *,
                   restriction: Restriction | None = None, cuts: Cuts | None = None,
-                  max_labels: int,
-                  deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]]]:
+                  max_labels: int, max_routes: int | None = None,
+                  deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]], bool]:
         """Every elementary route set with an order whose ``value >= threshold`` (one such
         order per set).
-        Returns ``(complete, routes)``; ``complete`` is False when the label limit or
-        ``deadline`` stopped the search."""
+        Returns ``(complete, routes, truncated)``; ``complete`` is False when the label limit
+        or ``deadline`` stopped the search. With more than ``max_routes`` orders found, only
+        the ``max_routes`` most valuable are turned into routes and ``truncated`` is True (a
+        list that long proves nothing, and building it in Python would ignore the clock)."""
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
+        # (the join stops once a list too long to prove anything is certain)
         labelling = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
-            self.elementary, max_labels)
+            self.elementary, max_labels if max_routes is None else max_routes + 1)
         if labelling.status != COMPLETE:
-            return False, []
+            return False, [], False
+        which = np.arange(labelling.profit.size)
+        truncated = max_routes is not None and which.size > max_routes
+        if truncated:
+            which = np.argsort(-labelling.profit, kind="mergesort")[:max_routes]
         routes: dict[frozenset[int], tuple[int, ...]] = {}
-        for route in labelling.routes(np.arange(labelling.profit.size)):
+        for route in labelling.routes(which):
             routes.setdefault(frozenset(route), route)
-        return True, list(routes.values())
+        return True, list(routes.values()), truncated

@@ -464,13 +464,49 @@ def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) 
                  if _route_value(values, route, triples, duals, memories) >= threshold}
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
-            complete, routes = pricer.enumerate(values, 0.0, threshold, cuts=cuts,
+            complete, routes, _ = pricer.enumerate(values, 0.0, threshold, cuts=cuts,
                                                 max_labels=10**6)
             assert complete
             assert {frozenset(route) for route in routes} == truth, (trial, bidirectional)
             assert len(routes) == len(truth)
         listed += len(truth)
     assert listed > 20
+
+
+def test_completion_tables_prune_the_enumeration_and_keep_its_routes(monkeypatch) -> None:
+    # Enumeration drops a label that, with the best completion a whole-length ng-route
+    # labelling of the other direction offers, cannot reach the threshold. On Chao's p2.2.k
+    # (long routes), a threshold 10 below the best route value: the same route sets as
+    # without the tables, from far fewer labels.
+    from etop.models import pricing
+    from etop.models.branch_price import Problem
+    from etop.models.labelling import ENUMERATE
+    instance = etop.suite_instance("p2.2.k")
+    pricer = Problem(instance).pricers[0]
+    rng = np.random.default_rng(34)
+    values = np.concatenate([[0.0], instance.reward * rng.uniform(0.0, 1.0, instance.n)])
+    ng = pricer.ng
+    pricer.ng = pricer.elementary
+    exact, best, _ = pricer.price(values, 0.0, eps=1e-6, max_labels=10**7, max_columns=1)
+    pricer.ng = ng
+    assert exact
+    threshold = best - 10.0
+
+    def enumeration() -> tuple[set, int]:
+        labelling = pricer._label(values, 0.0, threshold, pricer.unrestricted(),
+                                  pricer.no_cuts, ENUMERATE, 10**7, math.inf,
+                                  pricer.elementary, 10**7)
+        assert labelling.status == 0
+        routes = {frozenset(route) for route in labelling.routes(
+            np.arange(labelling.profit.size))}
+        return routes, labelling.forward[0].size + labelling.backward[0].size
+
+    routes, labels = enumeration()
+    monkeypatch.setattr(pricing.ClassPricer, "_completion_tables",
+                        lambda self, *args: (pricing.NO_TABLE, pricing.NO_TABLE))
+    plain_routes, plain_labels = enumeration()
+    assert routes == plain_routes and len(routes) > 5
+    assert labels < plain_labels / 3
 
 
 def test_bidirectional_pricing_agrees_with_one_way_on_a_chao_instance() -> None:

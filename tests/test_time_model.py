@@ -186,7 +186,7 @@ def test_exact_pricing_enumerates_only_and_all_feasible_routes():
                                      np.concatenate([[False], instance.reachable[k]]),
                                      instance.build_limit, end_leg[: n + 1])
         values = np.concatenate([[0.0], np.ones(n)])
-        complete, routes = pricer.enumerate(values, 0.0, 1.0, max_labels=10**6)
+        complete, routes, _ = pricer.enumerate(values, 0.0, 1.0, max_labels=10**6)
         assert complete
         found = {frozenset(route) for route in routes}
         for route in routes:
