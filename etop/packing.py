@@ -22,7 +22,7 @@ from etop.plan import Plan
 INF = highspy.kHighsInf
 #: Above this many columns presolve and the sub-MIP heuristics are switched off (see
 #: solve_packing).
-LARGE_POOL = 20_000
+LARGE_POOL = 5_000
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
 
 _banner_consumed = False
@@ -136,7 +136,8 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     if len(columns) > LARGE_POOL:
         # HiGHS presolve on a huge pool can run far past the time limit without checking it,
         # and so can the presolve of the sub-MIPs its RINS, RENS and root reduced-cost
-        # heuristics solve (measured: 25 s past an 8 s limit on 46 000 routes of p4.3.f).
+        # heuristics solve (measured: 25 s past an 8 s limit on 46 000 routes of p4.3.f, and
+        # about 50 s past a 60 s limit on the 17 660 routes of p5.2.q's root enumeration).
         model.setOptionValue("presolve", "off")
         for heuristic in ("rins", "rens", "root_reduced_cost"):
             model.setOptionValue(f"mip_heuristic_run_{heuristic}", False)
