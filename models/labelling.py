@@ -24,7 +24,10 @@ reach it in time are kept.
   on what any extension can still add cannot beat the threshold: the bound packs the targets
   outside the memory that are still reachable, each weighing its service time plus its
   cheapest incoming leg, into the time left. It is computed when a label is taken up; a new
-  label only gets the cheaper bound "time left x the best profit per weight".
+  label only gets the cheaper bound "time left x the best profit per weight". Enumeration
+  may also get a completion table (:func:`completion_table`): the best value the other
+  direction's whole-length ng-route labelling (mode :data:`BOUNDS`) reaches from the label's
+  vertex within the time left.
 * **Subset-row cuts** (rank-1, three targets, multiplier 1/2, limited memory). A route pays
   a cut's dual ``sigma_s`` for every second visit to a member since it last left the cut's
   memory; the label carries one state bit per cut, cleared on entering a target outside
@@ -255,9 +258,10 @@ def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, n
     ``j`` within ``limit - t`` cannot reach the threshold.
 
     Returns ``(status, best, threshold, out, labels)``: ``best`` the largest route profit seen
-    (``-inf`` if none), ``threshold`` the final (risen) threshold, ``out`` the output labels,
-    ``labels = (last, parent, time, profit, memory, cut_state, alive)`` by label id (label 0 is
-    the root, the empty route; ``parent`` -1 for it).
+    (``-inf`` if none, and in mode :data:`BOUNDS`), ``threshold`` the final (risen)
+    threshold, ``out`` the output labels, ``labels = (last, parent, time, profit, memory,
+    cut_state, alive)`` by label id (label 0 is the root, the empty route; ``parent`` -1 for
+    it).
     """
     V = T.shape[0]
     n_vertices = allowed.size

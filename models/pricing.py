@@ -35,6 +35,9 @@ from .labelling import (
 NG_SIZE = 3
 #: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
 NG_MAX = 24
+#: Enumeration looks at most this many orders per route set it may list (one set comes in
+#: several orders: from either half, or joined at different vertices).
+ORDERS_PER_SET = 4
 #: Completion-table keys are lowered by this share of the time limit: rounding never prunes.
 TABLE_SLACK = 1e-9
 #: Exact pricing grows routes from both ends to half the time limit and joins the halves.
@@ -223,23 +226,23 @@ class ClassPricer:
         """Completion tables for an enumeration with threshold ``base``: ``(of the suffixes,
         of the prefixes)``, each from a whole-length ng-route labelling without cuts (cut
         duals only lower a route's value, a longer memory only forbids more; so each bounds
-        the elementary routes' halves with their cuts); ``(NO_TABLE, NO_TABLE)`` when a
-        limit stopped either."""
+        the elementary routes' halves with their cuts); ``NO_TABLE`` for one a limit
+        stopped, and for the prefixes of a one-way enumeration."""
         travel = self.travel if restriction.travel is None else restriction.travel
         cuts = self.no_cuts
-        tables = []
-        for graph, graph_full, can_end, end_leg in (
-                (self._reverse_graph(restriction, travel), self.travel_reversed,
-                 np.isfinite(travel[0]), self.travel[0]),
-                (travel, self.travel, restriction.can_end, self.end_leg)):
+        directions = [(self._reverse_graph(restriction, travel), self.travel_reversed,
+                       np.isfinite(travel[0]), self.travel[0])]
+        if self.bidirectional:  # (one-way enumeration has no backward half to bound)
+            directions.append((travel, self.travel, restriction.can_end, self.end_leg))
+        tables = [NO_TABLE, NO_TABLE]
+        for side, (graph, graph_full, can_end, end_leg) in enumerate(directions):
             status, _, _, _, labels = label_routes(
                 graph, graph_full, self.service, values, restriction.allowed, can_end,
                 end_leg, self.limit, self.ng, cuts.ptr, cuts.index, cuts.dual, cuts.keep, 0,
                 base, BOUNDS, int(max_labels), float(deadline), np.inf, *NO_TABLE)
-            if status != COMPLETE:
-                return NO_TABLE, NO_TABLE
-            tables.append(completion_table(labels, self.service, values,
-                                           TABLE_SLACK * self.limit))
+            if status == COMPLETE:
+                tables[side] = completion_table(labels, self.service, values,
+                                                TABLE_SLACK * self.limit)
         return tables[0], tables[1]
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
@@ -330,24 +333,29 @@ class ClassPricer:
                   deadline: float = np.inf) -> tuple[bool, list[tuple[int, ...]], bool]:
         """Every elementary route set with an order whose ``value >= threshold`` (one such
         order per set).
-        Returns ``(complete, routes, truncated)``; ``complete`` is False when the label limit
-        or ``deadline`` stopped the search. With more than ``max_routes`` orders found, only
-        the ``max_routes`` most valuable are turned into routes and ``truncated`` is True (a
-        list that long proves nothing, and building it in Python would ignore the clock)."""
+
+        Returns ``(complete, routes, truncated)``. ``complete`` is False when the label limit
+        or ``deadline`` stopped the search, or when the join found more than
+        :data:`ORDERS_PER_SET` x ``max_routes`` orders. ``truncated``: more than
+        ``max_routes`` sets; ``routes`` then holds the ``max_routes`` most valuable (a list
+        that long proves nothing; turning every order into a Python tuple would ignore the
+        clock, so at most ORDERS_PER_SET x ``max_routes`` orders are looked at)."""
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        # (the join stops once a list too long to prove anything is certain)
+        orders = None if max_routes is None else ORDERS_PER_SET * max_routes
         labelling = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
-            self.elementary, max_labels if max_routes is None else max_routes + 1)
+            self.elementary, max_labels if orders is None else orders + 1)
         if labelling.status != COMPLETE:
             return False, [], False
-        which = np.arange(labelling.profit.size)
-        truncated = max_routes is not None and which.size > max_routes
-        if truncated:
-            which = np.argsort(-labelling.profit, kind="mergesort")[:max_routes]
+        # most valuable first, so that a set keeps its best order and a cut list its best sets
+        which = np.argsort(-labelling.profit, kind="mergesort")
+        truncated = orders is not None and which.size > orders
         routes: dict[frozenset[int], tuple[int, ...]] = {}
-        for route in labelling.routes(which):
+        for route in labelling.routes(which[:orders]):
             routes.setdefault(frozenset(route), route)
-        return True, list(routes.values()), truncated
+        listed = list(routes.values())
+        if max_routes is not None and len(listed) > max_routes:
+            truncated, listed = True, listed[:max_routes]
+        return True, listed, truncated

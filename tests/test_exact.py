@@ -469,6 +469,18 @@ def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) 
             assert complete
             assert {frozenset(route) for route in routes} == truth, (trial, bidirectional)
             assert len(routes) == len(truth)
+            # a cap counts route sets, not orders: exactly as many is still the whole list
+            complete, routes, truncated = pricer.enumerate(
+                values, 0.0, threshold, cuts=cuts, max_labels=10**6, max_routes=len(truth))
+            assert complete and not truncated
+            assert {frozenset(route) for route in routes} == truth
+            if len(truth) >= 2:
+                complete, routes, truncated = pricer.enumerate(
+                    values, 0.0, threshold, cuts=cuts, max_labels=10**6,
+                    max_routes=len(truth) - 1)
+                assert not complete or truncated
+                assert len(routes) <= len(truth) - 1
+                assert {frozenset(route) for route in routes} <= truth
         listed += len(truth)
     assert listed > 20
 
