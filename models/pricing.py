@@ -35,8 +35,8 @@ from .labelling import (
 NG_SIZE = 3
 #: No neighbourhood grows beyond this many targets when cycles are forbidden on demand.
 NG_MAX = 24
-#: Enumeration looks at most this many orders per route set it may list (one set comes in
-#: several orders: from either half, or joined at different vertices).
+#: Enumeration first turns this many orders per route set it may list into routes (one set
+#: comes in several orders: from either half, or joined at different vertices).
 ORDERS_PER_SET = 4
 #: Completion-table keys are lowered by this share of the time limit: rounding never prunes.
 TABLE_SLACK = 1e-9
@@ -335,27 +335,30 @@ class ClassPricer:
         order per set).
 
         Returns ``(complete, routes, truncated)``. ``complete`` is False when the label limit
-        or ``deadline`` stopped the search, or when the join found more than
-        :data:`ORDERS_PER_SET` x ``max_routes`` orders. ``truncated``: more than
-        ``max_routes`` sets; ``routes`` then holds the ``max_routes`` most valuable (a list
-        that long proves nothing; turning every order into a Python tuple would ignore the
-        clock, so at most ORDERS_PER_SET x ``max_routes`` orders are looked at)."""
+        or ``deadline`` stopped the search. ``truncated``: more than ``max_routes`` sets;
+        ``routes`` then holds the ``max_routes`` most valuable (a list that long proves
+        nothing, and turning a million orders into Python tuples would ignore the clock: the
+        orders are looked at most valuable first, :data:`ORDERS_PER_SET` x ``max_routes`` of
+        them, and the rest only when those hold too few sets to decide)."""
         restriction = restriction or self.unrestricted()
         cuts = cuts or self.no_cuts
         values = np.ascontiguousarray(values, dtype=np.float64)
-        orders = None if max_routes is None else ORDERS_PER_SET * max_routes
         labelling = self._label(
             values, offset, threshold, restriction, cuts, ENUMERATE, max_labels, deadline,
-            self.elementary, max_labels if orders is None else orders + 1)
+            self.elementary, max_labels)
         if labelling.status != COMPLETE:
             return False, [], False
         # most valuable first, so that a set keeps its best order and a cut list its best sets
         which = np.argsort(-labelling.profit, kind="mergesort")
-        truncated = orders is not None and which.size > orders
+        first = which.size if max_routes is None else ORDERS_PER_SET * max_routes
         routes: dict[frozenset[int], tuple[int, ...]] = {}
-        for route in labelling.routes(which[:orders]):
-            routes.setdefault(frozenset(route), route)
+        for part in (which[:first], which[first:]):
+            if max_routes is not None and len(routes) > max_routes:
+                break
+            for route in labelling.routes(part):
+                routes.setdefault(frozenset(route), route)
         listed = list(routes.values())
-        if max_routes is not None and len(listed) > max_routes:
-            truncated, listed = True, listed[:max_routes]
+        truncated = max_routes is not None and len(listed) > max_routes
+        if truncated:
+            listed = listed[:max_routes]
         return True, listed, truncated
