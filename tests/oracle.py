@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from etop import Instance
+from etop.evaluate import route_time
 
 
 def _fastest_orders(instance: Instance, k: int) -> tuple[list[float], list[list[int]]]:
@@ -54,6 +55,35 @@ def _fastest_orders(instance: Instance, k: int) -> tuple[list[float], list[list[
                     m, node = m ^ (1 << node), parent[m][node]
                 orders[mask] = order[::-1]
     return times, orders
+
+
+def feasible_orders(instance: Instance, uav: int, allowed: np.ndarray | None = None):
+    """Every order of every target subset that UAV ``uav`` flies within ``build_limit``.
+
+    Depth-first over prefixes: a prefix whose time before the end point is over the limit, or
+    that holds a target ``allowed`` (a bool array over vertex ids 0..n) rules out, is dropped
+    with all its extensions, since every extension only adds travel and service. Each order
+    kept is checked by ``route_time`` itself.
+    """
+    n, limit = instance.n, instance.build_limit
+    travel = instance.dist / float(instance.speeds[uav])
+    service = [0.0] + [float(t) for t in instance.service]
+    route: list[int] = []
+
+    def extend(last: int, time: float):
+        for target in range(1, n + 1):
+            if target in route or (allowed is not None and not allowed[target]):
+                continue
+            arrival = time + travel[last, target] + service[target]
+            if arrival > limit + 1e-9:  # slack: this sum's order is not route_time's
+                continue
+            route.append(target)
+            if route_time(instance, uav, route) <= limit:
+                yield tuple(route)
+            yield from extend(target, arrival)
+            route.pop()
+
+    yield from extend(0, 0.0)
 
 
 def brute_force_optimum(instance: Instance) -> tuple[float, list[list[int]]]:

@@ -171,14 +171,17 @@ def test_a_plan_collecting_every_reachable_target_stops_the_search():
 
 def test_it_finds_the_proven_optima_of_the_small_suite():
     """The exact solver proves each optimum; the search, at its default 5000 iterations and
-    one seed per instance, must reach at least 9 of the 10 (the bar for the median seed)."""
+    one seed per instance, must reach at least 9 of the 10 (the bar for the median seed). It
+    stops at the optimum, given as its upper bound."""
     reached = 0
     for index, instance in enumerate(etop.suite("small")):
         proof = etop.solve(instance, "exact", time_limit=30)
         assert proof.status == "optimal"
-        result = etop.solve(instance, "best", seed=index)
+        result = etop.solve(instance, "best", seed=index, upper_bound=proof.reward)
         assert result.reward <= proof.reward
         reached += result.reward == proof.reward
+        if result.reward == proof.reward:  # the bound stopped it
+            assert result.stats["iterations"] < 5000
     assert reached >= 9
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -9,7 +10,13 @@ import time
 import highspy
 import numpy as np
 import pytest
-from oracle import _fastest_orders, brute_force_optimum, random_tiny_instance, with_end_point
+from oracle import (
+    _fastest_orders,
+    brute_force_optimum,
+    feasible_orders,
+    random_tiny_instance,
+    with_end_point,
+)
 
 import etop
 from etop import EtopError, Instance, evaluate
@@ -255,7 +262,8 @@ def test_node_limit_gives_a_valid_bound_and_feasible_status() -> None:
     assert result.bound >= proven.reward
 
 
-def _fractional_tiny_instances(count: int, seed: int):
+@functools.cache
+def _fractional_tiny_instances(count: int, seed: int) -> tuple[tuple[Instance, float], ...]:
     """Tiny instances whose root LP (without cuts) is at least one reward unit (the rewards'
     greatest common divisor) above the optimum: only branching (or enumeration) can prove
     them. With their brute-force optimum."""
@@ -263,14 +271,17 @@ def _fractional_tiny_instances(count: int, seed: int):
     found = []
     while len(found) < count:
         instance = random_tiny_instance(rng)
-        optimum, _ = brute_force_optimum(instance)
         root = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
                           max_enumerated_routes=0, max_nodes=1)
-        unit = instance.reward_unit
-        if (root.stats["root_bound"] is not None
-                and root.stats["root_bound"] >= optimum + unit - 1e-6):
+        root_bound, unit = root.stats["root_bound"], instance.reward_unit
+        # The root's plan is worth at most the optimum: most instances fail this cheap test
+        # and skip the brute force.
+        if root_bound is None or root_bound < root.reward + unit - 1e-6:
+            continue
+        optimum, _ = brute_force_optimum(instance)
+        if root_bound >= optimum + unit - 1e-6:
             found.append((instance, optimum))
-    return found
+    return tuple(found)
 
 
 @pytest.mark.parametrize("candidates", [1, 5])
@@ -401,15 +412,6 @@ def _cut_case(rng: np.random.Generator, trial: int, end_point: bool, n_cuts: int
     return instance, Problem(instance).pricers[0], uav, triples, duals, memories, cuts
 
 
-def _feasible_routes(instance: Instance, pricer, uav: int):
-    """Every order of every target subset the pricer's class may serve in time."""
-    for size in range(1, instance.n + 1):
-        for route in itertools.permutations(range(1, instance.n + 1), size):
-            if (pricer.reachable[list(route)].all()
-                    and route_time(instance, uav, list(route)) <= instance.build_limit):
-                yield route
-
-
 @pytest.mark.parametrize("end_point", [False, True])
 def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bool) -> None:
     # Routes grown from both ends to half the time limit and joined: the best elementary
@@ -427,7 +429,7 @@ def test_bidirectional_pricing_finds_the_best_route_by_brute_force(end_point: bo
         instance, pricer, k, triples, duals, memories, cuts = case
         values = np.concatenate([[0.0], rng.uniform(-2.0, 6.0, instance.n)])
         truth = max([1e-6] + [_route_value(values, route, triples, duals, memories)
-                              for route in _feasible_routes(instance, pricer, k)])
+                              for route in feasible_orders(instance, k, pricer.reachable)])
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
             for memory, exact_value in ((pricer.elementary, True), (pricer.ng, False)):
@@ -460,7 +462,7 @@ def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) 
         instance, pricer, k, triples, duals, memories, cuts = case
         values = np.concatenate([[0.0], rng.uniform(-1.0, 5.0, instance.n)])
         threshold = float(rng.uniform(0.0, 6.0))
-        truth = {frozenset(route) for route in _feasible_routes(instance, pricer, k)
+        truth = {frozenset(route) for route in feasible_orders(instance, k, pricer.reachable)
                  if _route_value(values, route, triples, duals, memories) >= threshold}
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
@@ -574,12 +576,9 @@ def test_pricing_at_nodes_that_ban_and_force_arcs_is_exact(bidirectional: bool) 
         assert exact
         truth = -np.inf
         k = instance.speed_classes()[0][1][0]
-        for size in range(1, n + 1):
-            for route in itertools.permutations(range(1, n + 1), size):
-                if not node.allows([(0, route)])[0] or not pricer.reachable[list(route)].all():
-                    continue
-                if route_time(instance, k, list(route)) <= instance.build_limit:
-                    truth = max(truth, values[list(route)].sum())
+        for route in feasible_orders(instance, k, pricer.reachable):
+            if node.allows([(0, route)])[0]:
+                truth = max(truth, values[list(route)].sum())
         assert best == pytest.approx(max(truth, 1e-6)), trial
 
 
@@ -705,11 +704,11 @@ def test_non_integer_rewards_use_the_lp_value_itself() -> None:
 def test_bounds_are_rounded_to_the_rewards_common_divisor() -> None:
     # Rewards in tens: every plan is worth a multiple of 10, so is every bound, and a root
     # LP less than 10 above the optimum proves it (Chao's set 3 counts in tens).
-    instances = [instance.replace(reward=10.0 * instance.reward)
-                 for instance, _ in _fractional_tiny_instances(6, seed=24)]
-    assert [instance.reward_unit for instance in instances] == [10.0] * 6
-    for instance in instances:
-        optimum, _ = brute_force_optimum(instance)
+    # (the subset-row test's instances: scaling every reward scales the optimum)
+    cases = [(instance.replace(reward=10.0 * instance.reward), 10.0 * optimum)
+             for instance, optimum in _fractional_tiny_instances(10, seed=24)[:6]]
+    assert [instance.reward_unit for instance, _ in cases] == [10.0] * 6
+    for instance, optimum in cases:
         root = etop.solve(instance, "exact", incumbent_method="none", cuts=False,
                           max_enumerated_routes=0, max_nodes=1)
         _check(instance, root)

@@ -11,7 +11,8 @@ is the best-ratio insertion plan (or ``warm_start``) after the local search.
 
 Stopping: ``time_limit`` (seconds) and/or ``iterations``; without either the search stops
 after :data:`DEFAULT_ITERATIONS` iterations; ``patience`` also stops it after that many
-iterations without a new best, and so does a plan that collects every reachable target. A
+iterations without a new best, and so does a plan that collects every reachable target or
+reaches ``upper_bound`` (a known bound on the reward, e.g. a proven optimum). A
 given seed and iteration limit reproduce a run exactly; a run cut by the clock ends where
 the clock cut it.
 """
@@ -63,10 +64,11 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
                time_limit: float | None = None, iterations: int | None = None,
                start_threshold: float = START_THRESHOLD, restart_after: int = RESTART_AFTER,
                recombine: bool = True, warm_start: object = None,
-               patience: int | None = None) -> Result:
+               patience: int | None = None, upper_bound: float | None = None) -> Result:
     """Run the ALNS; see the module docstring. ``warm_start`` must be a feasible plan
     (EtopError naming its first violation otherwise); ``patience``: stop after that many
-    iterations in a row without a new best (None: no such stop)."""
+    iterations in a row without a new best (None: no such stop); ``upper_bound``: stop at a
+    plan worth that much (None: at the reachable reward, which always stops it)."""
     start = time.perf_counter()
     deadline = None if time_limit is None else start + time_limit
     rng = np.random.default_rng(seed)
@@ -94,7 +96,8 @@ def solve_alns(instance: Instance, *, seed: int | None = None,
     setup = time.perf_counter() - start
     outcome = search.iterate(data, initial, RecordToRecord(start_threshold),
                              AnyOf(tuple(limits)), rng, deadline, pool, recombine_seconds,
-                             upper_bound=instance.reachable_reward)
+                             upper_bound=min(instance.reachable_reward, np.inf if upper_bound
+                                             is None else upper_bound))
     history = [[setup + seconds, reward] for seconds, reward in outcome.history]
     clock_stopped = outcome.stopped_by_clock or (
         time_limit is not None and time.perf_counter() >= deadline)
@@ -136,6 +139,8 @@ SOLVER = Solver(
         "warm_start": Param(object, help="a feasible plan to start from (Python only)"),
         "patience": Param(int, low=1, help="stop after this many iterations without a new "
                           "best (none: no such stop)"),
+        "upper_bound": Param(float, help="stop at a plan worth this much, e.g. a proven "
+                             "optimum (none: at the reachable reward)"),
     },
     description="adaptive large neighbourhood search (etop's best heuristic)",
     warm_up=_warm_up,
