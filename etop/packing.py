@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import itertools
 import os
+import pickle
+import subprocess
 import sys
+import threading
 import time
 from collections.abc import Sequence
 
@@ -20,9 +23,11 @@ import numpy as np
 from etop.plan import Plan
 
 INF = highspy.kHighsInf
-#: Above this many columns presolve and the sub-MIP heuristics are switched off (see
-#: solve_packing).
+#: Above this many columns presolve is off unless asked for, and then runs in a child process
+#: under a time limit; the sub-MIP heuristics are off (see solve_packing).
 LARGE_POOL = 5_000
+#: Seconds past its limit a child process solving a large pool may take before it is killed.
+CHILD_GRACE = 0.5
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
 
 _banner_consumed = False
@@ -92,17 +97,22 @@ def _check_packing(columns: Sequence[Column], copies: Sequence[int]) -> None:
 
 def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column], *,
                   time_limit: float | None = None, max_nodes: int | None = None,
-                  presolve: bool = True,
+                  presolve: bool | None = None,
                   incumbent: Sequence[Column] = ()) -> tuple[bool, float, list[Column]]:
     """The set-packing MIP over ``columns`` ((class, route) pairs); ``rewards`` by target
     id - 1, ``copies[c]`` the number of UAVs of class c.
 
     ``time_limit`` (seconds) covers building the model too; ``max_nodes`` caps HiGHS'
     branch-and-bound nodes (a limit that, unlike the clock, keeps the answer deterministic).
-    ``presolve=False`` switches HiGHS presolve off: it does not look at the clock (on 1 438
-    long routes of Chao's p4.2.t it took 1.03 s of a 0.5 s limit and found no plan; without
-    it the limit holds and the plan is worth 693), so a heuristic under a short limit wants
-    it off; a proof usually wants it on (medium-tight-04's enumeration MIP, for one).
+    ``presolve``: HiGHS presolve, which does not look at the clock. None (the default) runs
+    it up to :data:`LARGE_POOL` columns and not above. False switches it off: on 1 438 long
+    routes of Chao's p4.2.t it took 1.03 s of a 0.5 s limit and found no plan; without it the
+    limit holds and the plan is worth 693, so a heuristic under a short limit wants it off.
+    True runs it at any size, as a proof wants: it strengthens the LP so much that p5.4.w's
+    6 224 enumerated routes are proven in 2.9 s with it and 7.7 s without. Above
+    :data:`LARGE_POOL` columns under a time limit the MIP then runs in a child process that
+    is killed at the limit (p5.2.q's 17 660 routes: presolve alone ran about 200 s past a
+    10 s limit); killed, it returns ``(False, 0.0, [])`` or the incumbent.
     ``incumbent``: columns that form a packing (a plan's routes, at most ``copies[c]`` of
     class c, no target twice; ValueError otherwise). They join ``columns`` (once) and are
     handed to HiGHS as its first solution, so that a short limit still returns a plan at
@@ -120,44 +130,102 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
         columns = [*incumbent, *(column for column in columns if column not in own)]
     if not columns:
         return True, 0.0, []
-    model = packing_model(n, copies)
     lengths = np.array([len(route) + 1 for _, route in columns], dtype=np.int64)
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32)
-    index = np.fromiter(itertools.chain.from_iterable(
-        (*(t - 1 for t in route), n + cls) for cls, route in columns),
-        dtype=np.int32, count=int(lengths.sum()))
-    cost = np.array([rewards[np.asarray(route) - 1].sum() for _, route in columns])
-    model.addCols(len(columns), cost, np.zeros(len(columns)), np.full(len(columns), INF),
-                  index.size, starts, index, np.ones(index.size))
-    model.changeColsIntegrality(len(columns), np.arange(len(columns), dtype=np.int32),
-                                np.full(len(columns), highspy.HighsVarType.kInteger))
-    if not presolve:
+    problem = {
+        "n": n, "copies": list(copies), "max_nodes": max_nodes,
+        "presolve": len(columns) <= LARGE_POOL if presolve is None else presolve,
+        "cost": np.array([rewards[np.asarray(route) - 1].sum() for _, route in columns]),
+        "starts": np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32),
+        "index": np.fromiter(itertools.chain.from_iterable(
+            (*(t - 1 for t in route), n + cls) for cls, route in columns),
+            dtype=np.int32, count=int(lengths.sum())),
+        "first": len(incumbent),
+    }
+    left = None if time_limit is None else float(time_limit) - (time.perf_counter() - start)
+    if presolve and len(columns) > LARGE_POOL and left is not None:
+        outcome = _run_in_child(problem, left)
+        if outcome is None:  # killed at the limit
+            value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in incumbent))
+            return False, value, incumbent
+    else:
+        outcome = _run_packing(problem, left)
+    proven, picked = outcome
+    chosen = [columns[p] for p in picked]
+    value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in chosen))
+    return proven, value, chosen
+
+
+def _run_packing(problem: dict, time_limit: float | None) -> tuple[bool, np.ndarray]:
+    """Build and solve the MIP ``problem`` (as :func:`solve_packing` makes it) in this
+    process: ``(proven, indices of the chosen columns)``."""
+    columns = len(problem["cost"])
+    model = packing_model(problem["n"], problem["copies"])
+    index = problem["index"]
+    model.addCols(columns, problem["cost"], np.zeros(columns), np.full(columns, INF),
+                  index.size, problem["starts"], index, np.ones(index.size))
+    model.changeColsIntegrality(columns, np.arange(columns, dtype=np.int32),
+                                np.full(columns, highspy.HighsVarType.kInteger))
+    if not problem["presolve"]:
         model.setOptionValue("presolve", "off")
-    if len(columns) > LARGE_POOL:
-        # HiGHS presolve on a huge pool can run far past the time limit without checking it,
-        # and so can the presolve of the sub-MIPs its RINS, RENS and root reduced-cost
-        # heuristics solve (measured: 25 s past an 8 s limit on 46 000 routes of p4.3.f, and
-        # about 50 s past a 60 s limit on the 17 660 routes of p5.2.q's root enumeration).
-        model.setOptionValue("presolve", "off")
+    if columns > LARGE_POOL:
+        # The sub-MIPs of HiGHS' RINS, RENS and root reduced-cost heuristics are presolved
+        # too, clock or not (measured: 25 s past an 8 s limit on 46 000 routes of p4.3.f).
         for heuristic in ("rins", "rens", "root_reduced_cost"):
             model.setOptionValue(f"mip_heuristic_run_{heuristic}", False)
     model.setOptionValue("mip_rel_gap", 0.0)
     model.setOptionValue("mip_abs_gap", 1e-6)
-    if max_nodes is not None:
-        model.setOptionValue("mip_max_nodes", int(max_nodes))
+    if problem["max_nodes"] is not None:
+        model.setOptionValue("mip_max_nodes", int(problem["max_nodes"]))
     if time_limit is not None:
-        # Building a large pool's model takes a noticeable share of the limit.
-        left = float(time_limit) - (time.perf_counter() - start)
-        model.setOptionValue("time_limit", max(0.01, left))
-    if incumbent:
-        first = np.zeros(len(columns))
-        first[: len(incumbent)] = 1.0
-        model.setSolution(len(columns), np.arange(len(columns), dtype=np.int32), first)
+        model.setOptionValue("time_limit", max(0.01, time_limit))
+    if problem["first"]:
+        first = np.zeros(columns)
+        first[: problem["first"]] = 1.0
+        model.setSolution(columns, np.arange(columns, dtype=np.int32), first)
     model.run()
-    status = model.getModelStatus()
+    proven = model.getModelStatus() == highspy.HighsModelStatus.kOptimal
     values = np.asarray(model.getSolution().col_value, dtype=np.float64)
-    if values.size != len(columns):
-        return status == highspy.HighsModelStatus.kOptimal, 0.0, []
-    chosen = [columns[p] for p in np.flatnonzero(values > 0.5)]
-    value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in chosen))
-    return status == highspy.HighsModelStatus.kOptimal, value, chosen
+    if values.size != columns:
+        return proven, np.zeros(0, dtype=np.int64)
+    return proven, np.flatnonzero(values > 0.5)
+
+
+def _run_in_child(problem: dict, time_limit: float) -> tuple[bool, np.ndarray] | None:
+    """:func:`_run_packing` in a child Python process killed ``time_limit`` seconds from now
+    (plus :data:`CHILD_GRACE`); None when it was killed. RuntimeError when the child failed."""
+    deadline = time.perf_counter() + max(0.01, time_limit)
+    child = subprocess.Popen([sys.executable, "-c", "import etop.packing as p; p._child_main()"],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE)
+    payload = pickle.dumps((problem, time_limit, os.getpid()))
+    try:
+        out, err = child.communicate(payload, timeout=time_limit + CHILD_GRACE)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.communicate()
+        return None
+    if child.returncode != 0:
+        if time.perf_counter() >= deadline:  # it stopped itself at the limit
+            return None
+        lines = err.decode(errors="replace").strip().splitlines() or ["no message"]
+        raise RuntimeError(f"set-packing child process failed: {lines[-1]}")
+    return pickle.loads(out)
+
+
+def _child_main() -> None:
+    """The child of :func:`_run_in_child`: reads ``(problem, time_limit, parent pid)`` from
+    stdin, writes ``_run_packing``'s answer to stdout. It ends itself when its parent dies
+    or the limit (plus :data:`CHILD_GRACE`) has passed, so that a killed batch worker leaves
+    no presolve running."""
+    problem, time_limit, parent = pickle.loads(sys.stdin.buffer.read())
+    deadline = time.perf_counter() + time_limit + CHILD_GRACE
+
+    def watch() -> None:
+        while os.getppid() == parent and time.perf_counter() < deadline:
+            time.sleep(0.1)
+        os._exit(3)
+
+    threading.Thread(target=watch, daemon=True).start()
+    answer = pickle.dumps(_run_packing(problem, time_limit))
+    sys.stdout.buffer.write(answer)
+    sys.stdout.buffer.flush()
