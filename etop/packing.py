@@ -16,6 +16,7 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import highspy
 import numpy as np
@@ -26,6 +27,12 @@ INF = highspy.kHighsInf
 #: Above this many columns presolve is off unless asked for, and then runs in a child process
 #: under a time limit; the sub-MIP heuristics are off (see solve_packing).
 LARGE_POOL = 5_000
+#: Share of its time limit a presolved large pool gets in the child process (then the MIP runs
+#: again without presolve).
+PRESOLVE_SHARE = 0.5
+#: The child process is not started for less than this many seconds (it takes about 0.4 s
+#: to start).
+CHILD_MIN_SECONDS = 1.0
 #: Seconds past its limit a child process solving a large pool may take before it is killed.
 CHILD_GRACE = 0.5
 Column = tuple[int, tuple[int, ...]]  # (speed class, route of target ids)
@@ -110,9 +117,10 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     limit holds and the plan is worth 693, so a heuristic under a short limit wants it off.
     True runs it at any size, as a proof wants: it strengthens the LP so much that p5.4.w's
     6 224 enumerated routes are proven in 2.9 s with it and 7.7 s without. Above
-    :data:`LARGE_POOL` columns under a time limit the MIP then runs in a child process that
-    is killed at the limit (p5.2.q's 17 660 routes: presolve alone ran about 200 s past a
-    10 s limit); killed, it returns ``(False, 0.0, [])`` or the incumbent.
+    :data:`LARGE_POOL` columns under a time limit it then runs in a child process given
+    :data:`PRESOLVE_SHARE` of the limit and killed :data:`CHILD_GRACE` after it (p5.2.q's
+    17 660 routes: presolve alone ran about 200 s past a 10 s limit); unless that proved
+    it, the MIP runs again here without presolve in the rest of the limit.
     ``incumbent``: columns that form a packing (a plan's routes, at most ``copies[c]`` of
     class c, no target twice; ValueError otherwise). They join ``columns`` (once) and are
     handed to HiGHS as its first solution, so that a short limit still returns a plan at
@@ -122,7 +130,6 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
     ``value`` the reward of the chosen columns (0 and [] when it found none).
     """
     start = time.perf_counter()
-    n = int(rewards.size)
     incumbent = [(int(c), tuple(route)) for c, route in incumbent]
     _check_packing(incumbent, copies)
     if incumbent:
@@ -130,29 +137,50 @@ def solve_packing(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[
         columns = [*incumbent, *(column for column in columns if column not in own)]
     if not columns:
         return True, 0.0, []
+    problem = _packing_problem(rewards, copies, columns, max_nodes,
+                               len(columns) <= LARGE_POOL if presolve is None else presolve,
+                               first=len(incumbent))
+    left = None if time_limit is None else float(time_limit) - (time.perf_counter() - start)
+    if presolve and len(columns) > LARGE_POOL and left is not None:
+        proven, picked = _presolved_in_child_then_not(problem, left)
+    else:
+        proven, picked = _run_packing(problem, left)
+    chosen = [columns[p] for p in picked]
+    return proven, float(problem["cost"][picked].sum()), chosen
+
+
+def _packing_problem(rewards: np.ndarray, copies: Sequence[int], columns: Sequence[Column],
+                     max_nodes: int | None, presolve: bool, first: int) -> dict:
+    """The MIP as plain arrays (picklable for the child process): columns in HiGHS' sparse
+    form, their costs, and ``first``: how many leading columns form the first solution."""
+    n = int(rewards.size)
     lengths = np.array([len(route) + 1 for _, route in columns], dtype=np.int64)
-    problem = {
-        "n": n, "copies": list(copies), "max_nodes": max_nodes,
-        "presolve": len(columns) <= LARGE_POOL if presolve is None else presolve,
+    return {
+        "n": n, "copies": [int(c) for c in copies], "max_nodes": max_nodes,
+        "presolve": presolve, "first": first,
         "cost": np.array([rewards[np.asarray(route) - 1].sum() for _, route in columns]),
         "starts": np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32),
         "index": np.fromiter(itertools.chain.from_iterable(
             (*(t - 1 for t in route), n + cls) for cls, route in columns),
             dtype=np.int32, count=int(lengths.sum())),
-        "first": len(incumbent),
     }
-    left = None if time_limit is None else float(time_limit) - (time.perf_counter() - start)
-    if presolve and len(columns) > LARGE_POOL and left is not None:
-        outcome = _run_in_child(problem, left)
-        if outcome is None:  # killed at the limit
-            value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in incumbent))
-            return False, value, incumbent
-    else:
-        outcome = _run_packing(problem, left)
-    proven, picked = outcome
-    chosen = [columns[p] for p in picked]
-    value = float(sum(rewards[np.asarray(route) - 1].sum() for _, route in chosen))
-    return proven, value, chosen
+
+
+def _presolved_in_child_then_not(problem: dict, time_limit: float) -> tuple[bool, np.ndarray]:
+    """``problem`` presolved in a child process for :data:`PRESOLVE_SHARE` of ``time_limit``
+    (not when that is under :data:`CHILD_MIN_SECONDS`), then, unless that proved it, again
+    in this process without presolve for the rest; the better answer."""
+    deadline = time.perf_counter() + time_limit
+    best: tuple[bool, np.ndarray] = (False, np.arange(problem["first"]))
+    if PRESOLVE_SHARE * time_limit >= CHILD_MIN_SECONDS:
+        best = _run_in_child(problem, PRESOLVE_SHARE * time_limit) or best
+        if best[0]:
+            return best
+    second = _run_packing({**problem, "presolve": False},
+                          max(0.01, deadline - time.perf_counter()))
+    if second[0] or problem["cost"][second[1]].sum() >= problem["cost"][best[1]].sum():
+        return second
+    return best
 
 
 def _run_packing(problem: dict, time_limit: float | None) -> tuple[bool, np.ndarray]:
@@ -191,41 +219,50 @@ def _run_packing(problem: dict, time_limit: float | None) -> tuple[bool, np.ndar
 
 
 def _run_in_child(problem: dict, time_limit: float) -> tuple[bool, np.ndarray] | None:
-    """:func:`_run_packing` in a child Python process killed ``time_limit`` seconds from now
-    (plus :data:`CHILD_GRACE`); None when it was killed. RuntimeError when the child failed."""
-    deadline = time.perf_counter() + max(0.01, time_limit)
-    child = subprocess.Popen([sys.executable, "-c", "import etop.packing as p; p._child_main()"],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE)
-    payload = pickle.dumps((problem, time_limit, os.getpid()))
+    """:func:`_run_packing` in a child Python process with ``time_limit`` seconds from now,
+    killed :data:`CHILD_GRACE` seconds after them; None when it was killed. RuntimeError
+    when the child failed otherwise."""
+    deadline = time.monotonic() + max(0.01, time_limit)  # (system-wide: the child reads it)
+    # The child imports the parent's etop, wherever the current directory is.
+    root = str(Path(__file__).resolve().parents[1])
+    child = subprocess.Popen(
+        [sys.executable, "-c",
+         f"import sys; sys.path.insert(0, {root!r}); import etop.packing as p; p._child_main()"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        out, err = child.communicate(payload, timeout=time_limit + CHILD_GRACE)
+        out, err = child.communicate(pickle.dumps((problem, deadline, os.getpid())),
+                                     timeout=max(0.01, time_limit) + CHILD_GRACE)
     except subprocess.TimeoutExpired:
-        child.kill()
-        child.communicate()
         return None
-    if child.returncode != 0:
-        if time.perf_counter() >= deadline:  # it stopped itself at the limit
-            return None
-        lines = err.decode(errors="replace").strip().splitlines() or ["no message"]
-        raise RuntimeError(f"set-packing child process failed: {lines[-1]}")
-    return pickle.loads(out)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()
+    try:
+        if child.returncode != 0:
+            raise ValueError(f"exit code {child.returncode}")
+        return pickle.loads(out)
+    except Exception as error:  # noqa: BLE001 - whatever broke, one message names it
+        lines = err.decode(errors="replace").strip().splitlines() or [str(error)]
+        raise RuntimeError(f"set-packing child process failed: {lines[-1]}") from None
 
 
 def _child_main() -> None:
-    """The child of :func:`_run_in_child`: reads ``(problem, time_limit, parent pid)`` from
-    stdin, writes ``_run_packing``'s answer to stdout. It ends itself when its parent dies
-    or the limit (plus :data:`CHILD_GRACE`) has passed, so that a killed batch worker leaves
-    no presolve running."""
-    problem, time_limit, parent = pickle.loads(sys.stdin.buffer.read())
-    deadline = time.perf_counter() + time_limit + CHILD_GRACE
+    """The child of :func:`_run_in_child`: reads ``(problem, deadline, parent pid)`` from
+    stdin (``deadline`` on ``time.monotonic``), gives HiGHS the time left until then and
+    writes ``_run_packing``'s answer to its stdout, which nothing else writes to (fd 1 is
+    pointed at stderr). It ends itself when its parent dies or twice :data:`CHILD_GRACE`
+    after the deadline, so that a killed batch worker leaves no presolve running."""
+    answer_fd = os.dup(1)
+    os.dup2(2, 1)
+    problem, deadline, parent = pickle.loads(sys.stdin.buffer.read())
 
     def watch() -> None:
-        while os.getppid() == parent and time.perf_counter() < deadline:
+        while os.getppid() == parent and time.monotonic() < deadline + 2 * CHILD_GRACE:
             time.sleep(0.1)
         os._exit(3)
 
     threading.Thread(target=watch, daemon=True).start()
-    answer = pickle.dumps(_run_packing(problem, time_limit))
-    sys.stdout.buffer.write(answer)
-    sys.stdout.buffer.flush()
+    answer = _run_packing(problem, max(0.01, deadline - time.monotonic()))
+    with os.fdopen(answer_fd, "wb") as stream:
+        stream.write(pickle.dumps(answer))

@@ -37,7 +37,7 @@ import numpy as np
 
 from etop.evaluate import evaluate
 from etop.instance import Instance
-from etop.packing import LARGE_POOL, plan_columns, solve_packing
+from etop.packing import plan_columns, solve_packing
 from etop.plan import Plan
 
 from .branching import FRACTIONAL, Node, branch
@@ -75,8 +75,6 @@ ENUMERATION_GAP = 0.02
 NODE_ENUMERATION_LABELS = 100_000
 #: The root's enumeration stops at this many labels per class (or ``max_labels``).
 ROOT_ENUMERATION_LABELS = 1_000_000
-#: Share of the time left that the presolved MIP over a large enumerated pool may take.
-PRESOLVE_SHARE = 0.5
 #: The set-packing MIP over the generated columns runs at the root and every this many
 #: nodes, for at most this many seconds (with a time limit) or HiGHS nodes (without one, so
 #: that the solver stays deterministic).
@@ -613,26 +611,15 @@ class BranchAndPrice:
 
     def prove_packing(self, pool: list[Column]) -> tuple[bool, list[Column]]:
         """The set-packing MIP over an enumerated ``pool``: ``(proven, chosen columns)``.
-
-        HiGHS presolve strengthens these MIPs (p5.4.w's 6 224 routes: 2.9 s with it, 7.7 s
-        without) but does not look at the clock, and on some large pools it takes minutes
-        (p5.2.q's 17 660: about 200 s). Under a time limit a pool above ``LARGE_POOL`` is
-        presolved in a child process given :data:`PRESOLVE_SHARE` of the time left, and the
-        MIP runs again without presolve in the rest when that is not enough. Without a limit
-        presolve is HiGHS' default for the pool's size, so that the plan does not depend on
-        the clock."""
-        rewards, copies = self.problem.rewards, self.problem.copies
+        Presolved whatever the pool's size under a time limit (see ``solve_packing``); without
+        one, as ``solve_packing`` does by default, so that the plan does not depend on the
+        clock."""
         if self.clock.limit is None:
-            proven, _, chosen = solve_packing(rewards, copies, pool)
-            return proven, chosen
-        if len(pool) > LARGE_POOL:
-            proven, _, chosen = solve_packing(
-                rewards, copies, pool, presolve=True,
-                time_limit=max(0.01, PRESOLVE_SHARE * self.clock.remaining()))
-            if proven or self.clock.expired():
-                return proven, chosen
-        proven, _, chosen = solve_packing(rewards, copies, pool,
-                                          time_limit=max(0.01, self.clock.remaining()))
+            proven, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, pool)
+        else:
+            proven, _, chosen = solve_packing(self.problem.rewards, self.problem.copies, pool,
+                                              presolve=True,
+                                              time_limit=max(0.01, self.clock.remaining()))
         return proven, chosen
 
     def pack_best_routes(self, pool: list[Column], values: np.ndarray,

@@ -1,9 +1,9 @@
 """The set-packing MIP (etop/packing.py) against the brute-force oracle, in this process and in
-the child process that a large pool under a time limit runs in."""
+the child process that presolves a large pool under a time limit."""
 
 from __future__ import annotations
 
-import time
+import signal
 
 import numpy as np
 import pytest
@@ -12,6 +12,20 @@ from oracle import brute_force_optimum, feasible_orders, random_tiny_instance
 import etop.packing
 
 _popen = etop.packing.subprocess.Popen
+
+
+@pytest.fixture
+def children(monkeypatch) -> list:
+    """The child processes ``etop.packing`` starts during a test."""
+    started: list = []
+
+    def record(*args, **kwargs):
+        started.append(_popen(*args, **kwargs))
+        return started[-1]
+
+    monkeypatch.setattr(etop.packing.subprocess, "Popen", record)
+    return started
+
 
 def _one_class_cases(count: int):
     """Tiny instances with one speed class, every route of it as a column, and the optimum."""
@@ -26,12 +40,9 @@ def _one_class_cases(count: int):
     return cases
 
 
-@pytest.mark.parametrize("child", [False, True])
-def test_packing_every_route_gives_the_optimum(child: bool, monkeypatch) -> None:
-    started = []
-    monkeypatch.setattr(etop.packing.subprocess, "Popen",
-                        lambda *args, **kwargs: started.append(1) or _popen(*args, **kwargs))
-    if child:  # every pool is "large"
+@pytest.mark.parametrize("large", [False, True])
+def test_packing_every_route_gives_the_optimum(large: bool, children, monkeypatch) -> None:
+    if large:  # every pool is "large": presolved in a child
         monkeypatch.setattr(etop.packing, "LARGE_POOL", 1)
     for instance, columns, optimum in _one_class_cases(6):
         proven, value, chosen = etop.packing.solve_packing(
@@ -39,18 +50,36 @@ def test_packing_every_route_gives_the_optimum(child: bool, monkeypatch) -> None
         assert proven and value == pytest.approx(optimum)
         served = [t for _, route in chosen for t in route]
         assert len(served) == len(set(served)) and len(chosen) <= instance.num_uavs
-    assert bool(started) == child
+    assert len(children) == (6 if large else 0)
+    assert all(child.returncode == 0 for child in children)
 
 
-def test_a_child_past_its_limit_is_killed_and_the_incumbent_returned(monkeypatch) -> None:
-    monkeypatch.setattr(etop.packing, "LARGE_POOL", 1)
+def test_a_child_past_its_limit_is_killed(children, monkeypatch) -> None:
     monkeypatch.setattr(etop.packing, "CHILD_GRACE", 0.0)
     instance, columns, _ = _one_class_cases(1)[0]
-    incumbent = columns[:1]
-    start = time.perf_counter()
-    proven, value, chosen = etop.packing.solve_packing(
-        instance.reward, [instance.num_uavs], columns, presolve=True, time_limit=1e-3,
-        incumbent=incumbent)
-    assert time.perf_counter() - start < 1.0
-    assert not proven and chosen == incumbent
-    assert value == pytest.approx(instance.reward[np.asarray(incumbent[0][1]) - 1].sum())
+    problem = etop.packing._packing_problem(instance.reward, [instance.num_uavs], columns,
+                                            None, True, first=0)
+    assert etop.packing._run_in_child(problem, 1e-3) is None  # it cannot even start in time
+    assert [child.returncode for child in children] == [-signal.SIGKILL]
+
+
+def test_a_child_that_fails_says_so(children) -> None:
+    instance, columns, _ = _one_class_cases(1)[0]
+    problem = etop.packing._packing_problem(instance.reward, [instance.num_uavs], columns,
+                                            None, True, first=0)
+    del problem["cost"]
+    with pytest.raises(RuntimeError, match="child process failed: KeyError: 'cost'"):
+        etop.packing._run_in_child(problem, 10.0)
+
+
+def test_a_killed_child_leaves_the_proof_to_the_mip_without_presolve(children,
+                                                                    monkeypatch) -> None:
+    monkeypatch.setattr(etop.packing, "LARGE_POOL", 1)
+    monkeypatch.setattr(etop.packing, "CHILD_MIN_SECONDS", 0.0)
+    monkeypatch.setattr(etop.packing, "CHILD_GRACE", 0.0)
+    monkeypatch.setattr(etop.packing, "PRESOLVE_SHARE", 1e-4)
+    instance, columns, optimum = _one_class_cases(1)[0]
+    proven, value, _ = etop.packing.solve_packing(
+        instance.reward, [instance.num_uavs], columns, presolve=True, time_limit=10.0)
+    assert proven and value == pytest.approx(optimum)
+    assert [child.returncode for child in children] == [-signal.SIGKILL]
