@@ -222,7 +222,8 @@ def _run_in_child(problem: dict, time_limit: float) -> tuple[bool, np.ndarray] |
     """:func:`_run_packing` in a child Python process with ``time_limit`` seconds from now,
     killed :data:`CHILD_GRACE` seconds after them; None when it was killed. RuntimeError
     when the child failed otherwise."""
-    deadline = time.monotonic() + max(0.01, time_limit)  # (system-wide: the child reads it)
+    time_limit = max(0.01, time_limit)
+    deadline = time.monotonic() + time_limit  # (system-wide: the child reads it)
     # The child imports the parent's etop, wherever the current directory is.
     root = str(Path(__file__).resolve().parents[1])
     child = subprocess.Popen(
@@ -231,7 +232,7 @@ def _run_in_child(problem: dict, time_limit: float) -> tuple[bool, np.ndarray] |
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         out, err = child.communicate(pickle.dumps((problem, deadline, os.getpid())),
-                                     timeout=max(0.01, time_limit) + CHILD_GRACE)
+                                     timeout=time_limit + CHILD_GRACE)
     except subprocess.TimeoutExpired:
         return None
     finally:

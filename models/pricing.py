@@ -222,16 +222,16 @@ class ClassPricer:
         reverse[0, 0] = np.inf
         return reverse
 
-    def _completion_tables(self, values, base, restriction, max_labels, deadline):
-        """Completion tables for an enumeration with threshold ``base``: ``(of the suffixes,
-        of the prefixes)``, each from a whole-length ng-route labelling without cuts (cut
-        duals only lower a route's value, a longer memory only forbids more; so each bounds
-        the elementary routes' halves with their cuts); ``NO_TABLE`` for one a limit
-        stopped, and for the prefixes of a one-way enumeration."""
-        travel = self.travel if restriction.travel is None else restriction.travel
+    def _completion_tables(self, values, base, restriction, travel, reverse, max_labels,
+                           deadline):
+        """Completion tables for an enumeration with threshold ``base`` on the node's graph
+        ``travel`` and its reversal ``reverse``: ``(of the suffixes, of the prefixes)``, each
+        from a whole-length ng-route labelling without cuts (cut duals only lower a route's
+        value, a longer memory only forbids more; so each bounds the elementary routes'
+        halves with their cuts); ``NO_TABLE`` for one a limit stopped, and for the prefixes
+        of a one-way enumeration."""
         cuts = self.no_cuts
-        directions = [(self._reverse_graph(restriction, travel), self.travel_reversed,
-                       np.isfinite(travel[0]), self.travel[0])]
+        directions = [(reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0])]
         if self.bidirectional:  # (one-way enumeration has no backward half to bound)
             directions.append((travel, self.travel, restriction.can_end, self.end_leg))
         tables = [NO_TABLE, NO_TABLE]
@@ -259,10 +259,12 @@ class ClassPricer:
         base = float(offset + threshold)
         bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
+        reverse = (self._reverse_graph(restriction, travel)
+                   if bidirectional or mode == ENUMERATE else None)
         suffixes, prefixes = NO_TABLE, NO_TABLE
         if mode == ENUMERATE:
-            suffixes, prefixes = self._completion_tables(values, base, restriction,
-                                                         max_labels, deadline)
+            suffixes, prefixes = self._completion_tables(values, base, restriction, travel,
+                                                         reverse, max_labels, deadline)
 
         def grow(graph, graph_full, can_end, end_leg, entry_threshold, extend_limit, table):
             return label_routes(graph, graph_full, self.service, values, allowed, can_end,
@@ -278,8 +280,8 @@ class ClassPricer:
             return result
         # The second half: suffixes grown from the end on the reversed graph.
         status, best_b, risen_b, out_b, backward = grow(
-            self._reverse_graph(restriction, travel), self.travel_reversed,
-            np.isfinite(travel[0]), self.travel[0], risen, self.limit - half, prefixes)
+            reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0], risen,
+            self.limit - half, prefixes)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,
                              backward)

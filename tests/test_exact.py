@@ -467,7 +467,7 @@ def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) 
         for bidirectional in (False, True):
             pricer.bidirectional = bidirectional
             complete, routes, _ = pricer.enumerate(values, 0.0, threshold, cuts=cuts,
-                                                max_labels=10**6)
+                                                   max_labels=10**6)
             assert complete
             assert {frozenset(route) for route in routes} == truth, (trial, bidirectional)
             assert len(routes) == len(truth)
