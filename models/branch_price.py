@@ -11,6 +11,9 @@ decisions (:mod:`.branching`). This module ties them together:
 * At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods (for
   the rest of the solve) and violated subset-row cuts are added, both followed by more
   column generation.
+* Once the root's LP is solved, reduced-cost arc fixing removes from every class's graph the
+  arcs no route of a better plan can use (at the root's prices; again whenever the incumbent
+  improves), and the columns that use them.
 * At every node whose gap is small enough, reduced-cost enumeration lists every route that
   could be part of a better plan (reduced profit at least ``incumbent + u - z_LP``, ``u``
   the greatest common divisor of integer rewards) and the set-packing MIP over them closes
@@ -75,6 +78,9 @@ ENUMERATION_GAP = 0.02
 NODE_ENUMERATION_LABELS = 100_000
 #: The root's enumeration stops at this many labels per class (or ``max_labels``).
 ROOT_ENUMERATION_LABELS = 1_000_000
+#: Reduced-cost arc fixing's completion tables stop at this many labels per class and
+#: direction (or ``max_labels``).
+FIXING_LABELS = 1_000_000
 #: The set-packing MIP over the generated columns runs at the root and every this many
 #: nodes, for at most this many seconds (with a time limit) or HiGHS nodes (without one, so
 #: that the solver stays deterministic).
@@ -217,7 +223,7 @@ def search_stats() -> dict:
     return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
             "root_bound": None, "max_depth": 0, "mispricings": 0, "ng_growth_rounds": 0,
             "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0,
-            "strong_branching_lps": 0}
+            "strong_branching_lps": 0, "fixed_arcs": 0}
 
 
 @dataclass(frozen=True)
@@ -258,11 +264,15 @@ class BranchAndPrice:
         self.root_converged = False  # the root's first column generation proved its LP
         self.failed_enumeration_gap = math.inf
         self.last_column_mip = math.inf if clock.limit is None else 0.0
+        self.fixing_prices: tuple[Duals, float] | None = None  # the root's, once solved
+        self.fixed_for = -math.inf  # the incumbent's reward at the last arc fixing
 
     # ---- helpers ---------------------------------------------------------------------------
     def add_plan_columns(self, plan: Plan) -> None:
         for cls, route in self.problem.columns_of(plan):
-            self.master.add(cls, route)
+            if (self.master.add(cls, route)
+                    and not self.problem.pricers[cls].allows_route(route)):
+                self.master.retired[-1] = True  # it uses a fixed arc
 
     def polish_incumbent(self, phase: str) -> None:
         """Ask ``polish`` for a better incumbent, the first time only; the time before it
@@ -577,6 +587,33 @@ class BranchAndPrice:
             return None
         return self.problem.plan_of(columns)
 
+    # ---- reduced-cost arc fixing ----------------------------------------------------------
+    def fix_arcs(self) -> None:
+        """Remove the arcs no route of a plan better than the incumbent can use, at the
+        root's prices (see :meth:`enumerate_node` for the threshold), unless the incumbent has
+        not improved since the last time. Valid in the whole tree: the nodes only restrict
+        the root's problem. The columns that use a removed arc leave the master."""
+        if self.fixing_prices is None or self.incumbent.reward <= self.fixed_for:
+            return
+        self.fixed_for = self.incumbent.reward
+        prices, price_bound = self.fixing_prices
+        threshold = self.cutoff() - price_bound - BOUND_EPS
+        values = self._values(prices)
+        removed = 0
+        for c, pricer in enumerate(self.problem.pricers):
+            if self.clock.expired():
+                break
+            removed += pricer.fix_arcs(
+                values, prices.mu[c], threshold, deadline=self.clock.deadline,
+                max_labels=min(self.settings.max_labels, FIXING_LABELS)) or 0
+        if removed:
+            pricers = self.problem.pricers
+            for p, (cls, route) in enumerate(self.master.columns):
+                if not self.master.retired[p] and not pricers[cls].allows_route(route):
+                    self.master.retired[p] = True
+        self.stats["fixed_arcs"] = sum(pricer.fixed_arcs for pricer in self.problem.pricers)
+        self.clock.phase("arc_fixing")
+
     # ---- enumeration ----------------------------------------------------------------------
     def enumerate_node(self, node: Node, result: NodeResult, label_cap: int) -> bool | None:
         """Enumerate the routes that could beat the incumbent at ``node`` and pack them: True
@@ -649,6 +686,7 @@ class BranchAndPrice:
             *_, node = heapq.heappop(heap)
             if self.rounded(node.bound) < self.cutoff():
                 continue
+            self.fix_arcs()
             self.stats["nodes"] += 1
             self.stats["max_depth"] = max(self.stats["max_depth"], node.depth)
             children = self.process(node)
@@ -723,6 +761,9 @@ class BranchAndPrice:
                 if self.rounded(node.bound) < self.cutoff() or not result.converged:
                     return []
                 gap = result.lp.value - self.incumbent.reward
+            if is_root:
+                self.fixing_prices = (result.prices, result.price_bound)
+                self.fix_arcs()
             cap = (min(self.settings.max_labels, ROOT_ENUMERATION_LABELS) if is_root
                    else NODE_ENUMERATION_LABELS)
             closed = self.enumerate_node(node, result, cap)

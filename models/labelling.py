@@ -230,6 +230,46 @@ NO_TABLE = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0))
 
 
 @numba.njit(cache=True)
+def arc_upper_bounds(T, service, profit, limit, deadline, prefix_ptr, prefix_key, prefix_best,
+                     suffix_ptr, suffix_key, suffix_best):
+    """By arc ``(i, j)`` of ``T`` (``i`` the depot or a target, ``j`` a target), an upper
+    bound on the profit of every route that uses it: the best prefix ending at ``i``, the leg,
+    and the best suffix starting at ``j`` that fit in ``limit`` together (``-inf`` where none
+    fits, or ``T[i, j]`` is ``inf``). The two completion tables (:func:`completion_table`)
+    come from whole-length labellings of the two directions with the same ``profit``; only
+    the prefixes of ``i`` that beat every faster one are tried (the suffix's best value falls
+    as the prefix's time grows). Memories are ignored, so the bound also holds for ng-routes.
+    Returns ``(complete, bound)``; ``complete`` is False when ``deadline`` (a
+    ``time.perf_counter`` value, looked at once per tail vertex) stopped it.
+    """
+    V = T.shape[0]
+    bound = np.full((V, V), -np.inf)
+    for j in range(1, V):  # the depot's only prefix is the empty route
+        if np.isfinite(T[0, j]):
+            bound[0, j] = profit[j] + _table_value(suffix_ptr, suffix_key, suffix_best, j,
+                                                   limit - T[0, j] - service[j])
+    for i in range(1, V):
+        if now() >= deadline:
+            return False, bound
+        for k in range(prefix_ptr[i], prefix_ptr[i + 1]):
+            if k > prefix_ptr[i] and prefix_best[k] <= prefix_best[k - 1]:
+                continue
+            t = prefix_key[k] + service[i]  # (keys are lowered by the table's slack)
+            p = prefix_best[k] + profit[i]
+            for j in range(1, V):
+                if j == i or not np.isfinite(T[i, j]):
+                    continue
+                room = limit - t - T[i, j] - service[j]
+                if room < 0.0:
+                    continue
+                value = p + profit[j] + _table_value(suffix_ptr, suffix_key, suffix_best, j,
+                                                     room)
+                if value > bound[i, j]:
+                    bound[i, j] = value
+    return True, bound
+
+
+@numba.njit(cache=True)
 def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
                  cut_idx, cut_dual, cut_keep, n_cuts, threshold, mode, max_labels, deadline,
                  extend_limit, table_ptr, table_time, table_best):

@@ -21,6 +21,7 @@ from .labelling import (
     HEURISTIC,
     NO_TABLE,
     PRICE,
+    arc_upper_bounds,
     bitset_words,
     completion_table,
     join_labels,
@@ -144,6 +145,10 @@ class ClassPricer:
     :attr:`etop.Instance.build_limit`, ``end_leg`` the last leg to the end point by vertex
     (zeros without one). The ng-neighbourhood of target j starts as j and its
     :data:`NG_SIZE` nearest targets by leg time (:meth:`forbid_cycle` grows it).
+
+    ``travel`` is the pricing's graph: :meth:`fix_arcs` sets the arcs it removes to ``inf``
+    (for the rest of the solve); ``travel_full`` keeps every arc, for the completion bounds
+    (a target a removed arc no longer reaches directly may still be reached through others).
     """
 
     def __init__(self, travel: np.ndarray, service: np.ndarray, reachable: np.ndarray,
@@ -151,16 +156,19 @@ class ClassPricer:
         # Own writable copies: the instance's arrays are read-only, and numba compiles the
         # labelling once per combination of read-only and writable arguments (the
         # backward pass and arc-restricted nodes pass copies), each taking seconds.
-        self.travel = np.array(travel, dtype=np.float64, order="C")
+        self.travel_full = np.array(travel, dtype=np.float64, order="C")
+        self.travel = self.travel_full.copy()
         self.service = np.array(service, dtype=np.float64, order="C")
         self.reachable = np.array(reachable, dtype=np.bool_, order="C")
         self.limit = float(limit)
         self.end_leg = np.array(end_leg, dtype=np.float64, order="C")
         self.n = self.reachable.size - 1
         # the reversed graph of the backward labelling: its root's legs are the last legs
-        self.travel_reversed = self.travel.T.copy()
-        self.travel_reversed[0] = self.end_leg
-        self.travel_reversed[0, 0] = np.inf
+        self.travel_reversed_full = self._reversed(self.travel_full)
+        self.travel_reversed = self.travel_reversed_full.copy()
+        # where a target's value alone decides whether pricing may skip it (see _label)
+        self.shortcut_safe = np.ones(self.n + 1, dtype=np.bool_)
+        self.fixed_arcs = 0
         self.bidirectional = BIDIRECTIONAL
         n = self.n
         self.ng = np.zeros((self.travel.shape[0], bitset_words(n)), dtype=np.uint64)
@@ -179,6 +187,12 @@ class ClassPricer:
         for j in range(1, n + 1):
             set_bits(self.singletons[j], [j])
         self.no_cuts = Cuts.build(n, [], np.zeros(0))
+
+    def _reversed(self, travel: np.ndarray) -> np.ndarray:
+        reverse = travel.T.copy()
+        reverse[0] = self.end_leg
+        reverse[0, 0] = np.inf
+        return reverse
 
     def unrestricted(self) -> Restriction:
         return Restriction(self.reachable, None, np.ones(self.n + 1, dtype=np.bool_))
@@ -211,6 +225,54 @@ class ClassPricer:
                       & (np.uint64(1) << np.uint64((t - 1) & 63))} | {target}
         return True
 
+    def fix_arcs(self, values: np.ndarray, offset: float, threshold: float, *,
+                 max_labels: int, deadline: float = np.inf) -> int | None:
+        """Reduced-cost arc fixing: remove from the pricing's graph, for the rest of the solve,
+        every arc (from the depot or a target, to a target) that no route of ``value >=
+        threshold`` uses (values as :meth:`enumerate` counts them, cut duals left out: they
+        only lower a route's value). Each route's value is bounded by
+        :func:`.labelling.arc_upper_bounds` over the completion tables of both directions.
+        Returns the number of arcs removed; None when a label limit or ``deadline`` stopped
+        it (nothing changes then)."""
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        base = float(offset + threshold)
+        suffixes, prefixes = self._completion_tables(
+            values, base, self.unrestricted(), self.travel, self.travel_reversed, max_labels,
+            deadline)
+        if not suffixes[0].size or not prefixes[0].size:
+            return None
+        complete, bound = arc_upper_bounds(self.travel, self.service, values, self.limit,
+                                           float(deadline), *prefixes, *suffixes)
+        if not complete:
+            return None
+        useless = (bound < base) & np.isfinite(self.travel)
+        useless[:, 0] = False  # (no arc enters the depot)
+        np.fill_diagonal(useless, False)
+        removed = int(useless.sum())
+        if removed:
+            self.travel[useless] = np.inf
+            self.travel_reversed = self._reversed(self.travel)
+            self.fixed_arcs += removed
+            self._find_shortcut_safe()
+        return removed
+
+    def _find_shortcut_safe(self) -> None:
+        """Targets ``j`` whose every shortcut is an arc: for each arc ``(i, j)`` and ``(j, k)``
+        (``i != k``), ``(i, k)`` is one too, so that an elementary route without ``j`` uses
+        only arcs of the graph."""
+        n = self.n
+        present = np.isfinite(self.travel[: n + 1, : n + 1])
+        for j in range(1, n + 1):
+            before = np.flatnonzero(present[:, j])
+            after = np.flatnonzero(present[j, 1:]) + 1
+            legs = present[np.ix_(before, after)] | (before[:, None] == after[None, :])
+            self.shortcut_safe[j] = bool(legs.all())
+
+    def allows_route(self, route: tuple[int, ...]) -> bool:
+        """True when every leg of ``route`` is an arc of the pricing's graph."""
+        stops = np.array((0, *route))
+        return bool(np.isfinite(self.travel[stops[:-1], stops[1:]]).all())
+
     def _reverse_graph(self, restriction: Restriction, travel: np.ndarray) -> np.ndarray:
         """The reversed graph of the backward labelling: its root's legs are the last legs
         (to the end point, or 0 where a route may stop), its "last legs" the legs from the
@@ -231,9 +293,10 @@ class ClassPricer:
         halves with their cuts); ``NO_TABLE`` for one a limit stopped, and for the prefixes
         of a one-way enumeration."""
         cuts = self.no_cuts
-        directions = [(reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0])]
+        directions = [(reverse, self.travel_reversed_full, np.isfinite(travel[0]),
+                       self.travel_full[0])]
         if self.bidirectional:  # (one-way enumeration has no backward half to bound)
-            directions.append((travel, self.travel, restriction.can_end, self.end_leg))
+            directions.append((travel, self.travel_full, restriction.can_end, self.end_leg))
         tables = [NO_TABLE, NO_TABLE]
         for side, (graph, graph_full, can_end, end_leg) in enumerate(directions):
             status, _, _, _, labels = label_routes(
@@ -251,11 +314,15 @@ class ClassPricer:
         profitable ones, enumeration stops incomplete beyond it."""
         travel = self.travel if restriction.travel is None else restriction.travel
         allowed = restriction.allowed
-        if mode != ENUMERATE and restriction.travel is None:
+        if mode == HEURISTIC or (mode != ENUMERATE and restriction.travel is None):
             # With triangle-inequality times a target never improves a route when its value
             # plus the cut duals entering it may save (one per cut whose memory lacks it) is
-            # at most 0 (a forced arc may need one, so not at nodes that restrict arcs).
-            allowed = allowed & (values + cuts.savable > 0.0)
+            # at most 0: the route without it is as good. Not at nodes that restrict arcs (a
+            # forced arc may need one), and not where a fixed arc forbids that shortcut.
+            useless = values + cuts.savable <= 0.0
+            if mode != HEURISTIC:
+                useless &= self.shortcut_safe
+            allowed = allowed & ~useless
         base = float(offset + threshold)
         bidirectional = mode != HEURISTIC and self.bidirectional
         half = 0.5 * self.limit if bidirectional else np.inf
@@ -272,15 +339,17 @@ class ClassPricer:
                                 cuts.dual, cuts.keep, cuts.dual.size, entry_threshold, mode,
                                 int(max_labels), float(deadline), extend_limit, *table)
 
-        status, best, risen, out, forward = grow(travel, self.travel, restriction.can_end,
-                                                 self.end_leg, base, half, suffixes)
+        status, best, risen, out, forward = grow(travel, self.travel_full,
+                                                 restriction.can_end, self.end_leg, base,
+                                                 half, suffixes)
         none = np.zeros(out.size, dtype=np.int64)
         result = Labelling(status, best, out, none, forward[3][out], forward, forward)
         if not bidirectional or status != COMPLETE:
             return result
         # The second half: suffixes grown from the end on the reversed graph.
         status, best_b, risen_b, out_b, backward = grow(
-            reverse, self.travel_reversed, np.isfinite(travel[0]), self.travel[0], risen,
+            reverse, self.travel_reversed_full, np.isfinite(travel[0]), self.travel_full[0],
+            risen,
             self.limit - half, prefixes)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,

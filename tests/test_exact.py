@@ -487,6 +487,50 @@ def test_enumeration_lists_every_route_set_worth_the_threshold(end_point: bool) 
     assert listed > 20
 
 
+@pytest.mark.parametrize("end_point", [False, True])
+def test_arc_fixing_keeps_every_arc_of_a_route_worth_the_threshold(end_point: bool) -> None:
+    # Reduced-cost arc fixing at random values and thresholds, by brute force over every
+    # feasible order: no order worth the threshold loses an arc, and the enumeration on the
+    # fixed graph still lists every such route set. Pricing afterwards, at other values, is
+    # still exact over the routes the fixed graph allows (pricing skips a target of no value
+    # only where a removed arc does not forbid the shortcut around it).
+    rng = np.random.default_rng(35)
+    removed = trials = 0
+    for trial in range(40):
+        case = _cut_case(rng, trial, end_point, n_cuts=0, memory_share=0.0, dual_low=0.0)
+        if case is None:
+            continue
+        instance, pricer, k, *_ = case
+        n = instance.n
+        orders = list(feasible_orders(instance, k, pricer.reachable))
+        if not orders:
+            continue
+        values = np.concatenate([[0.0], rng.uniform(-1.0, 5.0, n)])
+        best = max(values[list(route)].sum() for route in orders)
+        threshold = best - float(rng.uniform(0.0, 4.0))
+        worth = [route for route in orders if values[list(route)].sum() >= threshold]
+        arcs_before = int(np.isfinite(pricer.travel).sum())
+        count = pricer.fix_arcs(values, 0.0, threshold, max_labels=10**6)
+        assert count == arcs_before - int(np.isfinite(pricer.travel).sum())
+        removed += count
+        assert all(pricer.allows_route(route) for route in worth), trial
+        for bidirectional in (False, True):
+            pricer.bidirectional = bidirectional
+            complete, routes, _ = pricer.enumerate(values, 0.0, threshold, max_labels=10**6)
+            assert complete
+            assert {frozenset(r) for r in routes} == {frozenset(r) for r in worth}, trial
+        pricer.ng = pricer.elementary
+        for _ in range(3):
+            other = np.concatenate([[0.0], rng.uniform(-3.0, 5.0, n)])
+            truth = max([1e-6] + [other[list(route)].sum() for route in orders
+                                  if pricer.allows_route(route)])
+            exact, found, _ = pricer.price(other, 0.0, eps=1e-6, max_labels=10**6,
+                                           max_columns=5)
+            assert exact and found == pytest.approx(truth), trial
+        trials += 1
+    assert trials > 20 and removed > 3 * trials
+
+
 def test_completion_tables_prune_the_enumeration_and_keep_its_routes(monkeypatch) -> None:
     # Enumeration drops a label that, with the best completion a whole-length ng-route
     # labelling of the other direction offers, cannot reach the threshold. On Chao's p2.2.k
