@@ -269,10 +269,19 @@ class BranchAndPrice:
 
     # ---- helpers ---------------------------------------------------------------------------
     def add_plan_columns(self, plan: Plan) -> None:
+        known = len(self.master.columns)
         for cls, route in self.problem.columns_of(plan):
-            if (self.master.add(cls, route)
-                    and not self.problem.pricers[cls].allows_route(route)):
-                self.master.retired[-1] = True  # it uses a fixed arc
+            self.master.add(cls, route)
+        self.retire_columns_on_fixed_arcs(known)
+
+    def retire_columns_on_fixed_arcs(self, first: int = 0) -> None:
+        """Retire the master's columns from index ``first`` on that use an arc fixing
+        removed."""
+        pricers = self.problem.pricers
+        for p in range(first, len(self.master.columns)):
+            cls, route = self.master.columns[p]
+            if not self.master.retired[p] and not pricers[cls].allows_route(route):
+                self.master.retired[p] = True
 
     def polish_incumbent(self, phase: str) -> None:
         """Ask ``polish`` for a better incumbent, the first time only; the time before it
@@ -607,10 +616,7 @@ class BranchAndPrice:
                 values, prices.mu[c], threshold, deadline=self.clock.deadline,
                 max_labels=min(self.settings.max_labels, FIXING_LABELS)) or 0
         if removed:
-            pricers = self.problem.pricers
-            for p, (cls, route) in enumerate(self.master.columns):
-                if not self.master.retired[p] and not pricers[cls].allows_route(route):
-                    self.master.retired[p] = True
+            self.retire_columns_on_fixed_arcs()
         self.stats["fixed_arcs"] = sum(pricer.fixed_arcs for pricer in self.problem.pricers)
         self.clock.phase("arc_fixing")
 

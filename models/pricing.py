@@ -168,7 +168,6 @@ class ClassPricer:
         self.travel_reversed = self.travel_reversed_full.copy()
         # where a target's value alone decides whether pricing may skip it (see _label)
         self.shortcut_safe = np.ones(self.n + 1, dtype=np.bool_)
-        self.fixed_arcs = 0
         self.bidirectional = BIDIRECTIONAL
         n = self.n
         self.ng = np.zeros((self.travel.shape[0], bitset_words(n)), dtype=np.uint64)
@@ -189,10 +188,17 @@ class ClassPricer:
         self.no_cuts = Cuts.build(n, [], np.zeros(0))
 
     def _reversed(self, travel: np.ndarray) -> np.ndarray:
+        """The reversed graph of ``travel`` for the backward labelling: its root's legs are
+        the last legs (to the end point, or 0), its "last legs" the legs from the depot."""
         reverse = travel.T.copy()
         reverse[0] = self.end_leg
         reverse[0, 0] = np.inf
         return reverse
+
+    @property
+    def fixed_arcs(self) -> int:
+        """Arcs :meth:`fix_arcs` removed so far."""
+        return int((np.isfinite(self.travel_full) & ~np.isfinite(self.travel)).sum())
 
     def unrestricted(self) -> Restriction:
         return Restriction(self.reachable, None, np.ones(self.n + 1, dtype=np.bool_))
@@ -252,7 +258,6 @@ class ClassPricer:
         if removed:
             self.travel[useless] = np.inf
             self.travel_reversed = self._reversed(self.travel)
-            self.fixed_arcs += removed
             self._find_shortcut_safe()
         return removed
 
@@ -274,14 +279,12 @@ class ClassPricer:
         return bool(np.isfinite(self.travel[stops[:-1], stops[1:]]).all())
 
     def _reverse_graph(self, restriction: Restriction, travel: np.ndarray) -> np.ndarray:
-        """The reversed graph of the backward labelling: its root's legs are the last legs
-        (to the end point, or 0 where a route may stop), its "last legs" the legs from the
-        depot."""
+        """:meth:`_reversed` of the node's graph ``travel``, without the last legs of the
+        vertices a route may not end at."""
         if restriction.travel is None and restriction.can_end.all():
             return self.travel_reversed  # the node changes no arc: the solve's own copy
-        reverse = travel.T.copy()
-        reverse[0] = np.where(restriction.can_end, self.end_leg, np.inf)
-        reverse[0, 0] = np.inf
+        reverse = self._reversed(travel)
+        reverse[0] = np.where(restriction.can_end, reverse[0], np.inf)
         return reverse
 
     def _completion_tables(self, values, base, restriction, travel, reverse, max_labels,
@@ -349,8 +352,7 @@ class ClassPricer:
         # The second half: suffixes grown from the end on the reversed graph.
         status, best_b, risen_b, out_b, backward = grow(
             reverse, self.travel_reversed_full, np.isfinite(travel[0]), self.travel_full[0],
-            risen,
-            self.limit - half, prefixes)
+            risen, self.limit - half, prefixes)
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,
                              backward)
