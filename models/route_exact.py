@@ -6,11 +6,14 @@ by column generation; pricing (see :mod:`etop.models.pricing`) is a longest ng-r
 with reduced profits ``r_i - pi_i`` and offset ``mu_c``; the search is branch-and-price
 (:mod:`etop.models.branch_price`, decisions in :mod:`etop.models.branching`).
 
-Upper bounds, always valid: the reachable reward; the Lagrangian bound after an exact pricing
-round; the root LP (``floor`` of it with integer rewards); during the tree search the best
-open node's bound. Proofs, in ``stats["proof"]``:
+Upper bounds, always valid: the reachable reward; the covering bound (the reachable reward
+less its smallest reward, when :mod:`etop.models.covering` shows that no plan serves every
+rewarded target); the Lagrangian bound after an exact pricing round; the root LP (``floor``
+of it with integer rewards); during the tree search the best open node's bound. Proofs, in
+``stats["proof"]``:
 
 * ``collect_all``: the plan collects every reachable target;
+* ``covering``: the plan reaches the covering bound;
 * ``floor_lp``: the best plan reaches the root bound;
 * ``enumeration``: every route whose reduced profit is at least ``LB + 1 - Z_LP`` (integer
   rewards; ``LB - Z_LP`` otherwise) is enumerated at the root and the set-packing MIP over them
@@ -30,6 +33,9 @@ solve gets the time that is left.
 
 from __future__ import annotations
 
+import math
+import time
+
 from etop.errors import EtopError
 from etop.evaluate import feasible_warm_start
 from etop.generator import generate
@@ -39,6 +45,7 @@ from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
 from .branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings, search_stats
+from .covering import serving_all_is_impossible
 
 #: Larger instances are refused (the labelling's memory grows with n per label).
 MAX_TARGETS = 1000
@@ -51,6 +58,9 @@ INCUMBENT_ITERATIONS = 1000
 #: new best (where it declares ``patience``): an easy instance is left to the proof soon, a
 #: hard one gets its second call, warm-started, later (see :class:`.BranchAndPrice`).
 INCUMBENT_PATIENCE = 1000
+#: With a time limit, the covering test (:mod:`.covering`) may take this share of the time
+#: left (it needs milliseconds on Chao's 100-target instances).
+COVERING_SHARE = 0.05
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
@@ -136,6 +146,18 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         stats["proof"] = "collect_all"
         return finish(OPTIMAL)
 
+    # Every plan misses a rewarded target when serving them all is impossible.
+    covering_bound = reachable_reward
+    if serving_all_is_impossible(instance, deadline=(
+            math.inf if time_limit is None
+            else time.perf_counter() + COVERING_SHARE * clock.remaining())):
+        served = instance.reachable.any(axis=0) & (instance.reward > 0)
+        covering_bound = reachable_reward - float(instance.reward[served].min())
+    clock.phase("covering")
+    if incumbent.reward >= covering_bound - 1e-9:
+        stats["proof"] = "covering"
+        return finish(OPTIMAL)
+
     problem = Problem(instance)
     settings = Settings(max_enumerated_routes, max_labels, max_nodes, columns_per_class, cuts)
 
@@ -148,8 +170,10 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     outcome, tree_bound = search.run(reachable_reward)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
-    bound = min(reachable_reward, tree_bound)
-    if stats["root_bound"] is not None or search.root_converged:
+    bound = min(covering_bound, tree_bound)
+    if tree_bound > covering_bound:  # (the tree's bound is at most the reachable reward)
+        stats["bound_source"] = "covering"
+    elif stats["root_bound"] is not None or search.root_converged:
         # (a root LP proven before its ng growth or cuts stopped still bounds the instance)
         stats["bound_source"] = "root_lp" if stats["nodes"] <= 1 else "tree"
     elif bound < reachable_reward:
@@ -157,6 +181,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     if outcome == "optimal" or incumbent.reward >= bound - 1e-9:
         if incumbent.reward >= reachable_reward - 1e-9:
             stats["proof"] = "collect_all"
+        elif incumbent.reward >= covering_bound - 1e-9:
+            stats["proof"] = "covering"
         elif stats["root_bound"] is not None and incumbent.reward >= search.rounded(
                 stats["root_bound"]) - 1e-9:
             stats["proof"] = "floor_lp"

@@ -1,0 +1,120 @@
+"""Can every rewarded target be served? A Held-Karp bound that says when it cannot.
+
+When no plan serves every reachable target of positive reward, every plan misses one, so
+the total reachable reward less the smallest such reward bounds the optimum. This matters
+where the route-based bound is out of reach: on Chao's p4.2.r (2 UAVs, 98 targets, routes of
+about 50 targets) column generation does not converge within a minute and the only other
+bound is the total.
+
+The test is a Lagrangian (Held & Karp 1970) lower bound on the total distance of ``k``
+routes (from the depot, to the end point if there is one) that together visit every target,
+for each ``k`` from 1 to K: such routes are a spanning tree of the depot and the targets in
+which the depot has ``k`` neighbours, plus ``k`` last legs (to the end point, or of length 0
+for open routes) from ``k`` targets, and every target has 2 neighbours in all. Pricing those
+degrees with multipliers ``lam`` gives, for every ``lam``, a bound: the cheapest such
+structure at distances ``d_ij + lam_i + lam_j``, less ``2 sum_targets lam_i + k lam_depot``.
+UAV ``j`` flies at most ``speed_j x (tmax - its service time)``, so ``k`` UAVs fly at most
+``tmax x (the k largest speeds) - min speed x (the targets' service time)``; a bound above
+that for every ``k`` proves that no plan serves every target. Subgradient steps (Polyak's
+rule towards the budget) raise the bound.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numba
+import numpy as np
+
+from etop.instance import Instance
+
+#: Subgradient steps at most, and the step factor's start, its halving after this many
+#: steps without a better bound, and the factor at which the search gives up.
+COVERING_STEPS = 1000
+STEP_FACTOR = 2.0
+STALL_STEPS = 20
+MIN_STEP_FACTOR = 1e-3
+#: The bound must beat the distance budget by this share (float rounding in the sums).
+SAFETY = 1e-7
+
+
+@numba.njit(cache=True)
+def _spanning_tree_degrees(cost: np.ndarray) -> tuple[float, np.ndarray]:
+    """Prim's algorithm on a dense symmetric ``cost``: the minimum spanning tree's weight and
+    each vertex's degree in it."""
+    size = cost.shape[0]
+    in_tree = np.zeros(size, dtype=np.bool_)
+    nearest = cost[0].copy()
+    parent = np.zeros(size, dtype=np.int64)
+    degree = np.zeros(size, dtype=np.int64)
+    in_tree[0] = True
+    weight = 0.0
+    for _ in range(size - 1):
+        best, j = np.inf, -1
+        for v in range(size):
+            if not in_tree[v] and nearest[v] < best:
+                best, j = nearest[v], v
+        in_tree[j] = True
+        weight += best
+        degree[j] += 1
+        degree[parent[j]] += 1
+        for v in range(size):
+            if not in_tree[v] and cost[j, v] < nearest[v]:
+                nearest[v] = cost[j, v]
+                parent[v] = j
+    return weight, degree
+
+
+def covering_distance_bound(instance: Instance, targets: np.ndarray, routes: int,
+                            budget: float, deadline: float = math.inf) -> float:
+    """A lower bound on the total distance of ``routes`` routes (from the depot, to the end
+    point if any) that together visit every one of ``targets`` (ids 1..n, at least
+    ``routes``); the subgradient stops once the bound exceeds ``budget``, after
+    :data:`COVERING_STEPS` steps, or at ``deadline`` (a ``time.perf_counter`` value)."""
+    ids = np.array([0, *(int(t) for t in targets)])
+    dist = np.array(instance.dist[np.ix_(ids, ids)], dtype=np.float64)
+    np.fill_diagonal(dist, np.inf)
+    last_leg = (np.array(instance.dist[ids[1:], instance.n + 1], dtype=np.float64)
+                if instance.end is not None else np.zeros(ids.size - 1))
+    degree_needed = np.full(ids.size, 2.0)  # in the tree and the last legs together
+    degree_needed[0] = routes
+    lam = np.zeros(ids.size)
+    best, factor, stall = -math.inf, STEP_FACTOR, 0
+    for _ in range(COVERING_STEPS):
+        if time.perf_counter() >= deadline:
+            break
+        weight, degree = _spanning_tree_degrees(dist + lam[:, None] + lam[None, :])
+        ends = np.argsort(last_leg + lam[1:], kind="stable")[:routes]
+        weight += float((last_leg + lam[1:])[ends].sum())
+        degree[1 + ends] += 1
+        value = weight - float(degree_needed @ lam)
+        if value > best:
+            best, stall = value, 0
+        else:
+            stall += 1
+            if stall >= STALL_STEPS:
+                factor, stall = factor / 2.0, 0
+        step = degree - degree_needed
+        norm = float(step @ step)
+        if best > budget or norm == 0.0 or factor < MIN_STEP_FACTOR:
+            break
+        lam += factor * (budget - value) / norm * step
+    return best
+
+
+def serving_all_is_impossible(instance: Instance, deadline: float = math.inf) -> bool:
+    """True when no plan serves every reachable target of positive reward (see the module's
+    docstring); False when that could not be shown by ``deadline``."""
+    targets = np.flatnonzero(instance.reachable.any(axis=0) & (instance.reward > 0)) + 1
+    speeds = np.sort(np.asarray(instance.speeds, dtype=np.float64))[::-1]
+    service = float(np.asarray(instance.service, dtype=np.float64)[targets - 1].sum())
+    if targets.size <= 1:
+        return False
+    # the most UAVs first: its budget is the largest, so it is the likeliest to fail
+    for routes in range(min(instance.num_uavs, targets.size), 0, -1):
+        budget = (instance.max_route_time * float(speeds[:routes].sum())
+                  - float(speeds[-1]) * service) * (1.0 + SAFETY)
+        if covering_distance_bound(instance, targets, routes, budget, deadline) <= budget:
+            return False
+    return True
