@@ -29,13 +29,18 @@ import numpy as np
 
 from etop.instance import Instance
 
-#: Subgradient steps at most, and the step factor's start, its halving after this many
-#: steps without a better bound, and the factor at which the search gives up.
+#: Subgradient steps per number of routes at most, and the step factor's start, its halving
+#: after this many steps without a better bound, and the factor at which the search gives up.
 COVERING_STEPS = 1000
 STEP_FACTOR = 2.0
 STALL_STEPS = 20
 MIN_STEP_FACTOR = 1e-3
-#: The bound must beat the distance budget by this share (float rounding in the sums).
+#: All the steps of one test together scan at most this many vertex pairs (about 0.2 s):
+#: on a thousand targets and fifty UAVs a step costs a millisecond, and the test stays a
+#: small part of a solve without a time limit.
+COVERING_WORK = 2e8
+#: The bound must beat the distance budget by this share of the distance the UAVs can fly
+#: (float rounding in the sums; absolute, since service times may cancel the budget to 0).
 SAFETY = 1e-7
 
 
@@ -66,22 +71,20 @@ def _spanning_tree_degrees(cost: np.ndarray) -> tuple[float, np.ndarray]:
     return weight, degree
 
 
-def covering_distance_bound(instance: Instance, targets: np.ndarray, routes: int,
-                            budget: float, deadline: float = math.inf) -> float:
-    """A lower bound on the total distance of ``routes`` routes (from the depot, to the end
-    point if any) that together visit every one of ``targets`` (ids 1..n, at least
-    ``routes``); the subgradient stops once the bound exceeds ``budget``, after
-    :data:`COVERING_STEPS` steps, or at ``deadline`` (a ``time.perf_counter`` value)."""
-    ids = np.array([0, *(int(t) for t in targets)])
-    dist = np.array(instance.dist[np.ix_(ids, ids)], dtype=np.float64)
-    np.fill_diagonal(dist, np.inf)
-    last_leg = (np.array(instance.dist[ids[1:], instance.n + 1], dtype=np.float64)
-                if instance.end is not None else np.zeros(ids.size - 1))
-    degree_needed = np.full(ids.size, 2.0)  # in the tree and the last legs together
+def covering_distance_bound(dist: np.ndarray, last_leg: np.ndarray, routes: int,
+                            budget: float, steps: int = COVERING_STEPS,
+                            deadline: float = math.inf) -> float:
+    """A lower bound on the total distance of ``routes`` routes that together visit every
+    target: ``dist`` the distances between the depot (row 0) and the targets (its diagonal
+    ``inf``), ``last_leg`` by target the distance to the end point (zeros for open routes).
+    The subgradient stops once the bound exceeds ``budget``, after ``steps`` steps, or at
+    ``deadline`` (a ``time.perf_counter`` value). The multipliers are free: the degrees are
+    equalities."""
+    degree_needed = np.full(dist.shape[0], 2.0)  # in the tree and the last legs together
     degree_needed[0] = routes
-    lam = np.zeros(ids.size)
+    lam = np.zeros(dist.shape[0])
     best, factor, stall = -math.inf, STEP_FACTOR, 0
-    for _ in range(COVERING_STEPS):
+    for _ in range(steps):
         if time.perf_counter() >= deadline:
             break
         weight, degree = _spanning_tree_degrees(dist + lam[:, None] + lam[None, :])
@@ -103,18 +106,28 @@ def covering_distance_bound(instance: Instance, targets: np.ndarray, routes: int
     return best
 
 
-def serving_all_is_impossible(instance: Instance, deadline: float = math.inf) -> bool:
-    """True when no plan serves every reachable target of positive reward (see the module's
-    docstring); False when that could not be shown by ``deadline``."""
-    targets = np.flatnonzero(instance.reachable.any(axis=0) & (instance.reward > 0)) + 1
+def covering_bound(instance: Instance, deadline: float = math.inf) -> float:
+    """An upper bound on every plan's reward: the reachable reward, less the smallest reward
+    of a rewarded reachable target when no plan can serve them all (see the module's
+    docstring; shown by ``deadline``, a ``time.perf_counter`` value, or not at all)."""
+    served = instance.reachable.any(axis=0) & (instance.reward > 0)
+    targets = np.flatnonzero(served) + 1
+    total = instance.reachable_reward
+    if targets.size <= 1:  # (a reachable target alone is served)
+        return total
+    ids = np.concatenate([[0], targets])
+    dist = np.array(instance.dist[np.ix_(ids, ids)], dtype=np.float64)
+    np.fill_diagonal(dist, np.inf)
+    last_leg = (np.array(instance.dist[targets, instance.n + 1], dtype=np.float64)
+                if instance.end is not None else np.zeros(targets.size))
     speeds = np.sort(np.asarray(instance.speeds, dtype=np.float64))[::-1]
     service = float(np.asarray(instance.service, dtype=np.float64)[targets - 1].sum())
-    if targets.size <= 1:
-        return False
+    most = min(instance.num_uavs, targets.size)
+    steps = int(min(COVERING_STEPS, max(1.0, COVERING_WORK / (ids.size ** 2 * most))))
     # the most UAVs first: its budget is the largest, so it is the likeliest to fail
-    for routes in range(min(instance.num_uavs, targets.size), 0, -1):
-        budget = (instance.max_route_time * float(speeds[:routes].sum())
-                  - float(speeds[-1]) * service) * (1.0 + SAFETY)
-        if covering_distance_bound(instance, targets, routes, budget, deadline) <= budget:
-            return False
-    return True
+    for routes in range(most, 0, -1):
+        flyable = instance.max_route_time * float(speeds[:routes].sum())
+        budget = flyable - float(speeds[-1]) * service + SAFETY * flyable
+        if covering_distance_bound(dist, last_leg, routes, budget, steps, deadline) <= budget:
+            return total
+    return total - float(instance.reward[served].min())

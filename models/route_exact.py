@@ -45,7 +45,7 @@ from etop.result import ERROR, FEASIBLE, OPTIMAL, TIME_LIMIT, Result
 from etop.solvers import Param, Solver, get_solver
 
 from .branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings, search_stats
-from .covering import serving_all_is_impossible
+from .covering import covering_bound
 
 #: Larger instances are refused (the labelling's memory grows with n per label).
 MAX_TARGETS = 1000
@@ -147,14 +147,11 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         return finish(OPTIMAL)
 
     # Every plan misses a rewarded target when serving them all is impossible.
-    covering_bound = reachable_reward
-    if serving_all_is_impossible(instance, deadline=(
-            math.inf if time_limit is None
-            else time.perf_counter() + COVERING_SHARE * clock.remaining())):
-        served = instance.reachable.any(axis=0) & (instance.reward > 0)
-        covering_bound = reachable_reward - float(instance.reward[served].min())
+    covering = covering_bound(instance, deadline=(
+        math.inf if time_limit is None
+        else time.perf_counter() + COVERING_SHARE * clock.remaining()))
     clock.phase("covering")
-    if incumbent.reward >= covering_bound - 1e-9:
+    if incumbent.reward >= covering - 1e-9:
         stats["proof"] = "covering"
         return finish(OPTIMAL)
 
@@ -170,8 +167,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     outcome, tree_bound = search.run(reachable_reward)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
-    bound = min(covering_bound, tree_bound)
-    if tree_bound > covering_bound:  # (the tree's bound is at most the reachable reward)
+    bound = min(covering, tree_bound)
+    if tree_bound > covering:  # (the tree's bound is at most the reachable reward)
         stats["bound_source"] = "covering"
     elif stats["root_bound"] is not None or search.root_converged:
         # (a root LP proven before its ng growth or cuts stopped still bounds the instance)
@@ -181,7 +178,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     if outcome == "optimal" or incumbent.reward >= bound - 1e-9:
         if incumbent.reward >= reachable_reward - 1e-9:
             stats["proof"] = "collect_all"
-        elif incumbent.reward >= covering_bound - 1e-9:
+        elif incumbent.reward >= covering - 1e-9:
             stats["proof"] = "covering"
         elif stats["root_bound"] is not None and incumbent.reward >= search.rounded(
                 stats["root_bound"]) - 1e-9:

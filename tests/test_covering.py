@@ -9,7 +9,7 @@ from oracle import brute_force_optimum, random_tiny_instance, with_end_point
 
 import etop
 from etop import chao, evaluate
-from etop.models.covering import serving_all_is_impossible
+from etop.models.covering import covering_bound
 
 
 @pytest.mark.parametrize("end_point", [False, True])
@@ -25,7 +25,7 @@ def test_never_refutes_a_plan_that_serves_every_target(end_point: bool) -> None:
             instance = with_end_point(instance)
         instance = instance.replace(tmax=instance.tmax * float(rng.uniform(0.3, 2.0)))
         optimum, _ = brute_force_optimum(instance)
-        shown = serving_all_is_impossible(instance)
+        shown = covering_bound(instance) < instance.reachable_reward
         if optimum >= instance.reachable_reward - 1e-9:
             assert not shown, trial
         else:
@@ -35,17 +35,26 @@ def test_never_refutes_a_plan_that_serves_every_target(end_point: bool) -> None:
 
 
 def test_never_refutes_a_published_chao_plan() -> None:
-    # Where the best-known plan serves every reachable target the test must fail; where it
-    # succeeds, the best-known value lies at most at the total less the smallest reward.
+    # The covering bound is never below a best-known value (where the best-known plan serves
+    # every reachable target, the test must fail), and it is below the total on most.
     shown = 0
     for name in chao.names():
         instance = chao.load(name)
-        if not serving_all_is_impossible(instance):
-            continue
-        shown += 1
-        smallest = instance.reward[instance.reachable.any(axis=0)].min()
-        assert chao.best_known(name) <= instance.reachable_reward - smallest, name
+        bound = covering_bound(instance)
+        assert chao.best_known(name) <= bound, name
+        shown += bound < instance.reachable_reward
     assert shown > 200
+
+
+def test_a_budget_that_service_times_cancel_to_zero_still_holds_a_plan() -> None:
+    # One slow UAV, four targets at the depot: the distance budget, tmax x speed less the
+    # service time x speed, is a rounding error away from 0 (it came out -3.6e-15). A plan
+    # serving all four fits, so the test must not say otherwise.
+    instance = etop.Instance(name="cancel", depot=(5.0, 5.0), x=[5.0] * 4, y=[5.0] * 4,
+                             reward=[1.0] * 4, service=[1.69, 2.9, 28.97, 19.73],
+                             speeds=[0.3], tmax=53.28999994671)
+    assert evaluate(instance, [[2, 1, 4, 3]]).feasible
+    assert covering_bound(instance) == instance.reachable_reward == 4.0
 
 
 def test_exact_reports_the_covering_bound_where_column_generation_cannot_converge() -> None:
