@@ -10,13 +10,13 @@ The test is a Lagrangian (Held & Karp 1970) lower bound on the total distance of
 routes (from the depot, to the end point if there is one) that together visit every target,
 for each ``k`` from 1 to K: such routes are a spanning tree of the depot and the targets in
 which the depot has ``k`` neighbours, plus ``k`` last legs (to the end point, or of length 0
-for open routes) from ``k`` targets, and every target has 2 neighbours in all. Pricing those
-degrees with multipliers ``lam`` gives, for every ``lam``, a bound: the cheapest such
-structure at distances ``d_ij + lam_i + lam_j``, less ``2 sum_targets lam_i + k lam_depot``.
-UAV ``j`` flies at most ``speed_j x (tmax - its service time)``, so ``k`` UAVs fly at most
-``tmax x (the k largest speeds) - min speed x (the targets' service time)``; a bound above
-that for every ``k`` proves that no plan serves every target. Subgradient steps (Polyak's
-rule towards the budget) raise the bound.
+for open routes) from ``k`` distinct targets, and every target has 2 neighbours in all.
+Pricing those degrees with multipliers ``lam`` gives, for every ``lam``, a bound: the
+cheapest such structure at distances ``d_ij + lam_i + lam_j``, less ``2 sum_targets lam_i +
+k lam_depot``. UAV ``j`` flies at most ``speed_j x (tmax - its service time)``, so ``k``
+UAVs fly at most ``tmax x (the k largest speeds) - min speed x (the targets' service
+time)``; a bound above that for every ``k`` proves that no plan serves every target.
+Subgradient steps (Polyak's rule towards the budget) raise the bound.
 """
 
 from __future__ import annotations
@@ -35,9 +35,9 @@ COVERING_STEPS = 1000
 STEP_FACTOR = 2.0
 STALL_STEPS = 20
 MIN_STEP_FACTOR = 1e-3
-#: All the steps of one test together scan at most this many vertex pairs (about 0.2 s):
-#: on a thousand targets and fifty UAVs a step costs a millisecond, and the test stays a
-#: small part of a solve without a time limit.
+#: All the steps of one test together scan at most this many vertex pairs, so that it stays
+#: a small part of a solve without a time limit (0.08 s on xxl-tight-00: a thousand targets,
+#: fifty UAVs, four steps per number of routes).
 COVERING_WORK = 2e8
 #: The bound must beat the distance budget by this share of the distance the UAVs can fly
 #: (float rounding in the sums; absolute, since service times may cancel the budget to 0).
