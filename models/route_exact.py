@@ -33,7 +33,6 @@ solve gets the time that is left.
 
 from __future__ import annotations
 
-import math
 import time
 
 from etop.errors import EtopError
@@ -147,9 +146,9 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         return finish(OPTIMAL)
 
     # Every plan misses a rewarded target when serving them all is impossible.
-    covering = covering_bound(instance, deadline=(
-        math.inf if time_limit is None
-        else time.perf_counter() + COVERING_SHARE * clock.remaining()))
+    # (without a time limit the clock's remaining time, and so the deadline, is inf)
+    covering = covering_bound(
+        instance, deadline=time.perf_counter() + COVERING_SHARE * clock.remaining())
     clock.phase("covering")
     if incumbent.reward >= covering - 1e-9:
         stats["proof"] = "covering"
