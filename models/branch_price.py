@@ -45,7 +45,7 @@ from etop.plan import Plan
 
 from .branching import FRACTIONAL, Node, branch
 from .cuts import violated_cuts
-from .master import Column, Duals, LPSolution, RouteMaster
+from .master import Basis, Column, Duals, LPSolution, RouteMaster
 from .pricing import ClassPricer, Cuts
 
 PRICING_EPS = 1e-6  # a column enters only if its reduced profit exceeds this
@@ -98,6 +98,8 @@ POLISH_AT = 0.25
 #: Splits strong branching compares at a node (of the first branching rule that applies,
 #: the most fractional quantities; 1: no strong branching, the most fractional is the split).
 STRONG_BRANCHING_CANDIDATES = 5
+#: Simplex iterations at most per child LP of strong branching, from the parent's basis.
+STRONG_BRANCHING_ITERATIONS = 60
 
 
 class Clock:
@@ -391,6 +393,9 @@ class BranchAndPrice:
         deadline = min(deadline, self.clock.deadline)
         problem, master = self.problem, self.master
         self.set_master_to(node)
+        if node.basis is not None:
+            self.master.start_from(node.basis)
+            node.basis = None  # (only the first LP starts there; the memory goes)
         restrictions = [node.restriction(c, pricer.reachable, pricer.travel)
                         for c, pricer in enumerate(problem.pricers)]
         self.node_bound = bound = node.bound
@@ -788,11 +793,15 @@ class BranchAndPrice:
             return []
         rule, splits = split
         self.stats[f"branch_{rule}"] += 1
-        children = self.strong_branching(splits, result.lp.value)
+        basis = self.master.basis()
+        children = self.strong_branching(splits, result.lp.value, basis)
+        for child in children:
+            child.basis = basis
         self.clock.phase("tree")
         return children
 
-    def strong_branching(self, splits: list[list[Node]], parent_value: float) -> list[Node]:
+    def strong_branching(self, splits: list[list[Node]], parent_value: float,
+                         basis: Basis) -> list[Node]:
         """The split whose children's LPs fall most, by the product of the two falls, each
         counted up to what prunes the child (the first split when there is one, or when
         the clock or HiGHS stops the choice). A child's LP is estimated over the columns at
@@ -805,7 +814,7 @@ class BranchAndPrice:
         for children in splits:
             score = 1.0
             for child in children:
-                value = self.restricted_lp_value(child)
+                value = self.restricted_lp_value(child, basis)
                 if value is None:  # the clock (or HiGHS failed): keep the best split so far
                     return best
                 self.stats["strong_branching_lps"] += 1
@@ -814,7 +823,7 @@ class BranchAndPrice:
                 best, best_score = children, score
         return best
 
-    def restricted_lp_value(self, node: Node) -> float | None:
+    def restricted_lp_value(self, node: Node, basis: Basis) -> float | None:
         """The master LP's value at ``node`` over the columns generated so far (an
         artificial's penalty counted: a node the columns cannot serve scores as pruned);
         None when the clock stopped it or HiGHS found no optimum. Leaves the master set to
@@ -822,5 +831,6 @@ class BranchAndPrice:
         if self.clock.expired():
             return None
         self.set_master_to(node)
-        lp = self.master.solve(None if self.clock.limit is None else self.clock.remaining())
-        return None if lp is None else lp.value
+        self.master.start_from(basis)
+        return self.master.estimate(None if self.clock.limit is None else self.clock.remaining(),
+                                    STRONG_BRANCHING_ITERATIONS)

@@ -49,6 +49,8 @@ class Node:
     successor: np.ndarray
     bound: float
     depth: int = 0
+    #: The parent's LP basis (``master.Basis``), where the node's first LP starts.
+    basis: object | None = None
 
     @classmethod
     def root(cls, n: int, copies: list[int], bound: float) -> Node:

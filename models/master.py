@@ -22,6 +22,12 @@ import numpy as np
 
 from etop.packing import INF, Column, packing_model
 
+#: An LP basis (:meth:`RouteMaster.basis`), the starting point of a later solve.
+Basis = highspy.HighsBasis
+
+#: HiGHS' default simplex iteration limit (none in effect).
+ITERATIONS_UNLIMITED = 2**31 - 1
+
 #: Columns the visit matrix and the arc lists have room for at first (they double when full).
 INITIAL_COLUMNS = 1024
 
@@ -249,16 +255,57 @@ class RouteMaster:
                                                      dtype=np.int32),
                                     np.zeros(count), upper)
 
-    def solve(self, time_limit: float | None = None) -> LPSolution | None:
-        """Solve the LP within ``time_limit`` seconds of this call (None: no limit); None when
-        the limit stopped HiGHS or it ended without an optimum even from a cold start (numerical
-        trouble, seen once as status ``kUnknown`` on Chao's p5.2.v): the caller then treats
-        the node as stopped, never as solved."""
+    def basis(self) -> Basis:
+        """The LP's current basis, for :meth:`start_from` (after later solves)."""
+        return self.model.getBasis()
+
+    def start_from(self, basis: Basis) -> bool:
+        """Make ``basis`` (from :meth:`basis`) the next solve's starting point, the columns
+        added since nonbasic at their lower bound; False (nothing changed) when rows were
+        added or removed since, or the basis was not valid. A node starting from its
+        parent's optimal basis needs a few dual simplex iterations where the basis of
+        whichever node came before it needs hundreds."""
+        rows = self.model.getNumRow()
+        if not basis.valid or len(basis.row_status) != rows:
+            return False
+        columns = self.model.getNumCol()
+        status = list(basis.col_status)
+        if len(status) > columns:
+            return False
+        status.extend([highspy.HighsBasisStatus.kLower] * (columns - len(status)))
+        start = highspy.HighsBasis()
+        start.col_status = status
+        start.row_status = list(basis.row_status)
+        return self.model.setBasis(start) == highspy.HighsStatus.kOk
+
+    def estimate(self, time_limit: float | None, iterations: int) -> float | None:
+        """The LP's value after at most ``iterations`` simplex iterations (the optimum when
+        it comes sooner; with the dual simplex, at or above it): an estimate, never a bound.
+        None when the clock stopped HiGHS first or it found no value."""
+        self.model.setOptionValue("simplex_iteration_limit", iterations)
+        try:
+            self._set_time_limit(time_limit)
+            self.model.run()
+        finally:
+            self.model.setOptionValue("simplex_iteration_limit", ITERATIONS_UNLIMITED)
+        if self.model.getModelStatus() not in (highspy.HighsModelStatus.kOptimal,
+                                               highspy.HighsModelStatus.kIterationLimit):
+            return None
+        return float(self.model.getInfo().objective_function_value)
+
+    def _set_time_limit(self, time_limit: float | None) -> None:
         # HiGHS compares its time limit with the run time summed over all runs of this model
         # (HiGHS issue #1477): the limit is the time used so far plus this solve's share.
         self.model.setOptionValue(
             "time_limit",
             INF if time_limit is None else self.model.getRunTime() + max(0.01, time_limit))
+
+    def solve(self, time_limit: float | None = None) -> LPSolution | None:
+        """Solve the LP within ``time_limit`` seconds of this call (None: no limit); None when
+        the limit stopped HiGHS or it ended without an optimum even from a cold start (numerical
+        trouble, seen once as status ``kUnknown`` on Chao's p5.2.v): the caller then treats
+        the node as stopped, never as solved."""
+        self._set_time_limit(time_limit)
         self.model.run()
         status = self.model.getModelStatus()
         if status not in (highspy.HighsModelStatus.kOptimal,

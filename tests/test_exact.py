@@ -153,6 +153,42 @@ def test_master_time_limit_counts_from_each_solve() -> None:
     assert master.solve(time_limit=0.2) is not None, f"after {solved} solves"
 
 
+def test_master_restarts_from_a_saved_basis_and_estimates_within_an_iteration_cap() -> None:
+    # A child LP starts from its parent's basis (columns added since nonbasic at zero); a
+    # basis from before a cut row came is refused. The capped estimate is the optimum when
+    # the cap is not reached, and at or above it (dual simplex, maximising) when it is.
+    from etop.models.master import RouteMaster
+    rng = np.random.default_rng(5)
+    n = 40
+    master = RouteMaster(rng.integers(1, 20, n).astype(np.float64), [2])
+    routes = [tuple(int(t) for t in rng.choice(np.arange(1, n + 1), 6, replace=False))
+              for _ in range(400)]
+    for route in routes[:300]:
+        master.add(0, route)
+    optimum = master.solve().value
+    basis = master.basis()
+    served = np.zeros(n)
+    served[:3] = 1.0  # a child: the first three targets must be served
+    master.set_rows(served, np.zeros(1), np.full(1, 2.0))
+    master.solve()
+    assert master.model.getInfo().simplex_iteration_count > 0
+    master.set_rows(np.zeros(n), np.zeros(1), np.full(1, 2.0))
+    for route in routes[300:]:
+        master.add(0, route)
+    assert master.start_from(basis)
+    assert master.solve().value >= optimum - 1e-9
+    master.start_from(basis)
+    master.set_rows(served, np.zeros(1), np.full(1, 2.0))
+    assert master.estimate(None, 10**6) == pytest.approx(master.solve().value)
+    master.start_from(basis)
+    capped = master.estimate(None, 1)
+    exact = master.solve().value
+    assert master.model.getInfo().simplex_iteration_count > 1, "the cap must bind"
+    assert capped >= exact - 1e-9
+    master.add_cut((1, 2, 3), frozenset(range(1, n + 1)))
+    assert not master.start_from(basis)
+
+
 def _search(instance: Instance):
     """A branch-and-price search of ``instance`` without cuts and its root node."""
     from etop.models.branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
