@@ -824,10 +824,12 @@ class BranchAndPrice:
         return best
 
     def restricted_lp_value(self, node: Node, basis: Basis) -> float | None:
-        """The master LP's value at ``node`` over the columns generated so far (an
-        artificial's penalty counted: a node the columns cannot serve scores as pruned);
-        None when the clock stopped it or HiGHS found no optimum. Leaves the master set to
-        ``node`` (every node's column generation sets its own rows and columns first)."""
+        """An estimate of the master LP's value at ``node`` over the columns generated so
+        far: at most :data:`STRONG_BRANCHING_ITERATIONS` simplex iterations from the
+        parent's ``basis`` (an artificial's penalty counted: a node the columns cannot serve
+        scores as pruned); None when the clock stopped it or HiGHS found no value. Leaves
+        the master set to ``node`` (every node's column generation sets its own rows and
+        columns first)."""
         if self.clock.expired():
             return None
         self.set_master_to(node)
