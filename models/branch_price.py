@@ -805,7 +805,8 @@ class BranchAndPrice:
         """The split whose children's LPs fall most, by the product of the two falls, each
         counted up to what prunes the child (the first split when there is one, or when
         the clock or HiGHS stops the choice). A child's LP is estimated over the columns at
-        hand, without pricing: a lower estimate, used for the choice only, never as a
+        hand, without pricing, in a capped number of simplex iterations from the parent's
+        ``basis`` (:meth:`restricted_lp_value`): an estimate for the choice only, never a
         bound."""
         if len(splits) == 1:
             return splits[0]
@@ -826,8 +827,10 @@ class BranchAndPrice:
     def restricted_lp_value(self, node: Node, basis: Basis) -> float | None:
         """An estimate of the master LP's value at ``node`` over the columns generated so
         far: at most :data:`STRONG_BRANCHING_ITERATIONS` simplex iterations from the
-        parent's ``basis`` (an artificial's penalty counted: a node the columns cannot serve
-        scores as pruned); None when the clock stopped it or HiGHS found no value. Leaves
+        parent's ``basis``, artificials' penalties counted (a node the columns cannot
+        serve scores as pruned once the penalty shows within the cap); neither an upper nor
+        a lower bound in general. None when the clock stopped it or HiGHS found no value.
+        Leaves
         the master set to ``node`` (every node's column generation sets its own rows and
         columns first)."""
         if self.clock.expired():

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .master import Column, ColumnArcs
+from .master import Basis, Column, ColumnArcs
 from .pricing import Restriction
 
 #: A quantity is fractional when it is this far from an integer.
@@ -49,8 +49,8 @@ class Node:
     successor: np.ndarray
     bound: float
     depth: int = 0
-    #: The parent's LP basis (``master.Basis``), where the node's first LP starts.
-    basis: object | None = None
+    #: The parent's LP basis, where the node's first LP starts.
+    basis: Basis | None = None
 
     @classmethod
     def root(cls, n: int, copies: list[int], bound: float) -> Node:

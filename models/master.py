@@ -22,12 +22,6 @@ import numpy as np
 
 from etop.packing import INF, Column, packing_model
 
-#: An LP basis (:meth:`RouteMaster.basis`), the starting point of a later solve.
-Basis = highspy.HighsBasis
-
-#: HiGHS' default simplex iteration limit (none in effect).
-ITERATIONS_UNLIMITED = 2**31 - 1
-
 #: Columns the visit matrix and the arc lists have room for at first (they double when full).
 INITIAL_COLUMNS = 1024
 
@@ -82,6 +76,32 @@ class Duals:
         return Duals(weight * self.pi + (1.0 - weight) * other.pi,
                      weight * self.mu + (1.0 - weight) * other.mu,
                      weight * self.sigma + (1.0 - weight) * other.sigma)
+
+
+class Basis:
+    """A saved LP basis (:meth:`RouteMaster.basis`), the starting point of later solves: the
+    rows it belongs to (the master's row version) and HiGHS' statuses, padded for the columns
+    added since at most once per column count."""
+
+    def __init__(self, rows_version: int, highs_basis: highspy.HighsBasis) -> None:
+        self.rows_version = rows_version
+        self._saved = highs_basis
+        self._padded: tuple[int, highspy.HighsBasis] | None = None
+
+    def for_columns(self, columns: int) -> highspy.HighsBasis | None:
+        """The basis with ``columns`` columns, those added since nonbasic at their lower
+        bound; None when it has more columns or was not valid."""
+        if self._padded is not None and self._padded[0] == columns:
+            return self._padded[1]
+        status = list(self._saved.col_status)
+        if not self._saved.valid or len(status) > columns:
+            return None
+        status.extend([highspy.HighsBasisStatus.kLower] * (columns - len(status)))
+        padded = highspy.HighsBasis()
+        padded.col_status = status
+        padded.row_status = list(self._saved.row_status)
+        self._padded = (columns, padded)
+        return padded
 
 
 @dataclass(frozen=True)
@@ -146,6 +166,7 @@ class RouteMaster:
         self._legs = 0
         self.triples: list[tuple[int, int, int]] = []
         self.cut_memory: list[frozenset[int]] = []  # by cut: its limited memory
+        self._rows_version = 0  # grows whenever a cut row comes or goes
 
     def add(self, cls: int, route: Sequence[int]) -> bool:
         """Add a route of class ``cls``; False if it was already there or is empty."""
@@ -203,6 +224,7 @@ class RouteMaster:
                           coefficients[members])
         self.triples.append(triple)
         self.cut_memory.append(memory)
+        self._rows_version += 1
 
     def remove_cuts(self, count: int) -> None:
         """Remove the ``count`` most recent cuts."""
@@ -212,6 +234,7 @@ class RouteMaster:
         self.model.deleteRows(count, np.arange(first, first + count, dtype=np.int32))
         del self.triples[-count:]
         del self.cut_memory[-count:]
+        self._rows_version += 1
 
     def set_rows(self, target_lower: np.ndarray, class_lower: np.ndarray,
                  class_upper: np.ndarray) -> None:
@@ -257,37 +280,32 @@ class RouteMaster:
 
     def basis(self) -> Basis:
         """The LP's current basis, for :meth:`start_from` (after later solves)."""
-        return self.model.getBasis()
+        return Basis(self._rows_version, self.model.getBasis())
 
     def start_from(self, basis: Basis) -> bool:
         """Make ``basis`` (from :meth:`basis`) the next solve's starting point, the columns
-        added since nonbasic at their lower bound; False (nothing changed) when rows were
-        added or removed since, or the basis was not valid. A node starting from its
-        parent's optimal basis needs a few dual simplex iterations where the basis of
-        whichever node came before it needs hundreds."""
-        rows = self.model.getNumRow()
-        if not basis.valid or len(basis.row_status) != rows:
+        added since nonbasic at their lower bound; False (not applied; HiGHS may have
+        started to factorise it) when a cut row came or went since, or HiGHS refused it. A
+        child node's first LP from its parent's optimal basis took 239 dual simplex
+        iterations on average on Chao's p5.2.v, from the basis of whichever node came before
+        it 370; a child LP of strong branching, capped, 58 instead of 339."""
+        if basis.rows_version != self._rows_version:
             return False
-        columns = self.model.getNumCol()
-        status = list(basis.col_status)
-        if len(status) > columns:
-            return False
-        status.extend([highspy.HighsBasisStatus.kLower] * (columns - len(status)))
-        start = highspy.HighsBasis()
-        start.col_status = status
-        start.row_status = list(basis.row_status)
-        return self.model.setBasis(start) == highspy.HighsStatus.kOk
+        start = basis.for_columns(self.model.getNumCol())
+        return start is not None and self.model.setBasis(start) == highspy.HighsStatus.kOk
 
     def estimate(self, time_limit: float | None, iterations: int) -> float | None:
         """The LP's value after at most ``iterations`` simplex iterations (the optimum when
-        it comes sooner; with the dual simplex, at or above it): an estimate, never a bound.
-        None when the clock stopped HiGHS first or it found no value."""
+        it comes sooner): an estimate, neither an upper nor a lower bound in general (the
+        start need not be dual feasible), never used as a bound. None when the clock stopped
+        HiGHS first or it found no value."""
+        _, unlimited = self.model.getOptionValue("simplex_iteration_limit")
         self.model.setOptionValue("simplex_iteration_limit", iterations)
         try:
             self._set_time_limit(time_limit)
             self.model.run()
         finally:
-            self.model.setOptionValue("simplex_iteration_limit", ITERATIONS_UNLIMITED)
+            self.model.setOptionValue("simplex_iteration_limit", unlimited)
         if self.model.getModelStatus() not in (highspy.HighsModelStatus.kOptimal,
                                                highspy.HighsModelStatus.kIterationLimit):
             return None

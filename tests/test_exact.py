@@ -155,8 +155,10 @@ def test_master_time_limit_counts_from_each_solve() -> None:
 
 def test_master_restarts_from_a_saved_basis_and_estimates_within_an_iteration_cap() -> None:
     # A child LP starts from its parent's basis (columns added since nonbasic at zero); a
-    # basis from before a cut row came is refused. The capped estimate is the optimum when
-    # the cap is not reached, and at or above it (dual simplex, maximising) when it is.
+    # basis from before a cut row came is refused. The capped estimate stops at the cap
+    # with a value that is not the optimum, and the cap does not outlive the estimate.
+    import highspy
+
     from etop.models.master import RouteMaster
     rng = np.random.default_rng(5)
     n = 40
@@ -170,22 +172,27 @@ def test_master_restarts_from_a_saved_basis_and_estimates_within_an_iteration_ca
     served = np.zeros(n)
     served[:3] = 1.0  # a child: the first three targets must be served
     master.set_rows(served, np.zeros(1), np.full(1, 2.0))
-    master.solve()
-    assert master.model.getInfo().simplex_iteration_count > 0
+    child = master.solve().value
+    assert master.model.getInfo().simplex_iteration_count > 1 and child < optimum - 1e-6
     master.set_rows(np.zeros(n), np.zeros(1), np.full(1, 2.0))
+    assert master.start_from(basis)  # back at the parent's optimum: nothing to do
+    assert master.solve().value == pytest.approx(optimum)
+    assert master.model.getInfo().simplex_iteration_count == 0
     for route in routes[300:]:
         master.add(0, route)
-    assert master.start_from(basis)
-    assert master.solve().value >= optimum - 1e-9
-    master.start_from(basis)
     master.set_rows(served, np.zeros(1), np.full(1, 2.0))
-    assert master.estimate(None, 10**6) == pytest.approx(master.solve().value)
-    master.start_from(basis)
+    assert master.start_from(basis)  # padded for the 100 new columns
     capped = master.estimate(None, 1)
-    exact = master.solve().value
-    assert master.model.getInfo().simplex_iteration_count > 1, "the cap must bind"
-    assert capped >= exact - 1e-9
+    assert master.model.getModelStatus() == highspy.HighsModelStatus.kIterationLimit
+    assert master.model.getInfo().simplex_iteration_count == 1
+    exact = master.solve().value  # the same LP, to its optimum: the cap is gone
+    assert master.model.getModelStatus() == highspy.HighsModelStatus.kOptimal
+    assert abs(capped - exact) > 1e-6
+    assert master.start_from(basis)
+    assert master.estimate(None, 10**6) == pytest.approx(exact)
     master.add_cut((1, 2, 3), frozenset(range(1, n + 1)))
+    assert not master.start_from(basis)
+    master.remove_cuts(1)  # as many rows as when it was saved, but not the same history
     assert not master.start_from(basis)
 
 
