@@ -830,9 +830,8 @@ class BranchAndPrice:
         parent's ``basis``, artificials' penalties counted (a node the columns cannot
         serve scores as pruned once the penalty shows within the cap); neither an upper nor
         a lower bound in general. None when the clock stopped it or HiGHS found no value.
-        Leaves
-        the master set to ``node`` (every node's column generation sets its own rows and
-        columns first)."""
+        Leaves the master set to ``node`` (every node's column generation sets its own rows
+        and columns first)."""
         if self.clock.expired():
             return None
         self.set_master_to(node)
