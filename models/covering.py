@@ -23,11 +23,15 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from etop.instance import Instance
+
+from .covering_mip import MAX_TARGETS as MIP_TARGETS
+from .covering_mip import cover_with_routes
 
 #: Subgradient steps per number of routes at most, and the step factor's start, its halving
 #: after this many steps without a better bound, and the factor at which the search gives up.
@@ -42,6 +46,11 @@ COVERING_WORK = 2e8
 #: The bound must beat the distance budget by this share of the distance the UAVs can fly
 #: (float rounding in the sums; absolute, since service times may cancel the budget to 0).
 SAFETY = 1e-7
+#: A number of routes whose Held-Karp bound reaches this share of its distance budget, yet
+#: not the budget, goes to the covering MIP (when the caller gives it time): on Chao's
+#: instances only six came so close (p4.2.s at 0.9935 of it), and the MIP needs tens of
+#: seconds where the bound is far from the budget (p4.3.t, 0.969: undecided in 180 s).
+MIP_RATIO = 0.99
 
 
 @numba.njit(cache=True)
@@ -106,28 +115,65 @@ def covering_distance_bound(dist: np.ndarray, last_leg: np.ndarray, routes: int,
     return best
 
 
-def covering_bound(instance: Instance, deadline: float = math.inf) -> float:
+def covered_targets(instance: Instance) -> np.ndarray:
+    """The ids of the targets the covering question is about: rewarded, and reachable."""
+    served = instance.reachable.any(axis=0) & (instance.reward > 0)
+    return np.flatnonzero(served) + 1
+
+
+def route_budget(instance: Instance, targets: np.ndarray, routes: int) -> float:
+    """The most distance ``routes`` UAVs can fly in all while serving ``targets``: T_max
+    times their ``routes`` largest speeds, less the slowest speed times the targets' service
+    time (see the module docstring), plus the rounding allowance :data:`SAFETY`."""
+    speeds = np.sort(np.asarray(instance.speeds, dtype=np.float64))[::-1]
+    service = float(np.asarray(instance.service, dtype=np.float64)[targets - 1].sum())
+    flyable = instance.max_route_time * float(speeds[:routes].sum())
+    return flyable - float(speeds[-1]) * service + SAFETY * flyable
+
+
+@dataclass
+class Covering:
+    """The covering test's answer: ``bound`` on every plan's reward; ``plan`` (target ids
+    per UAV) when the test found a plan that serves every covered target."""
+
+    bound: float
+    plan: list[list[int]] | None = None
+
+
+def covering_bound(instance: Instance, deadline: float = math.inf,
+                   mip_deadline: float | None = None) -> Covering:
     """An upper bound on every plan's reward: the reachable reward, less the smallest reward
     of a rewarded reachable target when no plan can serve them all (see the module's
-    docstring; shown by ``deadline``, a ``time.perf_counter`` value, or not at all)."""
-    served = instance.reachable.any(axis=0) & (instance.reward > 0)
-    targets = np.flatnonzero(served) + 1
+    docstring; shown by ``deadline``, a ``time.perf_counter`` value, or not at all).
+
+    With ``mip_deadline``, a number of routes Held-Karp cannot exclude but comes within
+    :data:`MIP_RATIO` of is decided by :func:`.covering_mip.cover_with_routes` until then,
+    which either excludes it or finds a plan that serves every target."""
+    targets = covered_targets(instance)
     total = instance.reachable_reward
     if targets.size <= 1:  # (a reachable target alone is served)
-        return total
+        return Covering(total)
     ids = np.concatenate([[0], targets])
     dist = np.array(instance.dist[np.ix_(ids, ids)], dtype=np.float64)
     np.fill_diagonal(dist, np.inf)
     last_leg = (np.array(instance.dist[targets, instance.n + 1], dtype=np.float64)
                 if instance.end is not None else np.zeros(targets.size))
-    speeds = np.sort(np.asarray(instance.speeds, dtype=np.float64))[::-1]
-    service = float(np.asarray(instance.service, dtype=np.float64)[targets - 1].sum())
     most = min(instance.num_uavs, targets.size)
     steps = int(min(COVERING_STEPS, max(1.0, COVERING_WORK / (ids.size ** 2 * most))))
+    try_mip = mip_deadline is not None and targets.size <= MIP_TARGETS
+    open_counts = []  # the numbers of routes Held-Karp could not exclude
     # the most UAVs first: its budget is the largest, so it is the likeliest to fail
     for routes in range(most, 0, -1):
-        flyable = instance.max_route_time * float(speeds[:routes].sum())
-        budget = flyable - float(speeds[-1]) * service + SAFETY * flyable
-        if covering_distance_bound(dist, last_leg, routes, budget, steps, deadline) <= budget:
-            return total
-    return total - float(instance.reward[served].min())
+        budget = route_budget(instance, targets, routes)
+        bound = covering_distance_bound(dist, last_leg, routes, budget, steps, deadline)
+        if bound <= budget:
+            if not try_mip or bound < MIP_RATIO * budget:
+                return Covering(total)
+            open_counts.append((routes, budget))
+    for routes, budget in open_counts:
+        answer = cover_with_routes(instance, targets, routes, budget, mip_deadline)
+        if answer.plan is not None:
+            return Covering(total, answer.plan)
+        if not answer.excluded:
+            return Covering(total)
+    return Covering(total - float(instance.reward[targets - 1].min()))

@@ -60,6 +60,10 @@ INCUMBENT_PATIENCE = 1000
 #: With a time limit, the covering test (:mod:`.covering`) may take this share of the time
 #: left (it needs milliseconds on Chao's 100-target instances).
 COVERING_SHARE = 0.05
+#: With a time limit, the covering MIP (:mod:`.covering_mip`, where Held-Karp nearly
+#: decides) may take this share of the time left (it decided p4.2.s in 8 s and p4.4.t in
+#: 10 s; where it does not decide, the root would rarely have converged either).
+COVERING_MIP_SHARE = 0.5
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
@@ -147,9 +151,17 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
 
     # Every plan misses a rewarded target when serving them all is impossible.
     # (without a time limit the clock's remaining time, and so the deadline, is inf)
-    covering = covering_bound(
-        instance, deadline=time.perf_counter() + COVERING_SHARE * clock.remaining())
+    now = time.perf_counter()
+    answer = covering_bound(
+        instance, deadline=now + COVERING_SHARE * clock.remaining(),
+        mip_deadline=None if time_limit is None else now + COVERING_MIP_SHARE * clock.remaining())
+    covering = answer.bound
+    if answer.plan is not None:
+        incumbent.offer(Plan([tuple(route) for route in answer.plan]))
     clock.phase("covering")
+    if incumbent.reward >= reachable_reward - 1e-9:
+        stats["proof"] = "collect_all"
+        return finish(OPTIMAL)
     if incumbent.reward >= covering - 1e-9:
         stats["proof"] = "covering"
         return finish(OPTIMAL)
