@@ -39,6 +39,8 @@ import numpy as np
 
 from etop.instance import Instance
 
+from .master import set_time_limit
+
 #: Instances with more targets are not tried: the model has one variable per pair.
 MAX_TARGETS = 150
 #: Infeasible-segment cuts added per route and round at most.
@@ -105,7 +107,7 @@ class _EdgeModel:
     def solve(self, seconds: float) -> np.ndarray | None | bool:
         """The used edges of an optimum; False when the MIP is infeasible or its optimum
         exceeds the budget; None when the time ran out (or HiGHS ended otherwise)."""
-        self.model.setOptionValue("time_limit", max(0.01, seconds))
+        set_time_limit(self.model, seconds)
         self.model.run()
         status = self.model.getModelStatus()
         if status == highspy.HighsModelStatus.kInfeasible:

@@ -104,6 +104,14 @@ class Basis:
         return padded
 
 
+def set_time_limit(model: highspy.Highs, seconds: float | None) -> None:
+    """Let the next ``model.run()`` take at most ``seconds`` (None: no limit; at least 0.01).
+    HiGHS compares its time limit with the run time summed over every run of the model
+    (HiGHS issue #1477): the limit is the time used so far plus this run's share."""
+    model.setOptionValue("time_limit",
+                         INF if seconds is None else model.getRunTime() + max(0.01, seconds))
+
+
 @dataclass(frozen=True)
 class LPSolution:
     """A master LP optimum: ``value``, its row ``duals``, ``z`` by column, ``artificial`` the
@@ -302,7 +310,7 @@ class RouteMaster:
         _, unlimited = self.model.getOptionValue("simplex_iteration_limit")
         self.model.setOptionValue("simplex_iteration_limit", iterations)
         try:
-            self._set_time_limit(time_limit)
+            set_time_limit(self.model, time_limit)
             self.model.run()
         finally:
             self.model.setOptionValue("simplex_iteration_limit", unlimited)
@@ -311,19 +319,12 @@ class RouteMaster:
             return None
         return float(self.model.getInfo().objective_function_value)
 
-    def _set_time_limit(self, time_limit: float | None) -> None:
-        # HiGHS compares its time limit with the run time summed over all runs of this model
-        # (HiGHS issue #1477): the limit is the time used so far plus this solve's share.
-        self.model.setOptionValue(
-            "time_limit",
-            INF if time_limit is None else self.model.getRunTime() + max(0.01, time_limit))
-
     def solve(self, time_limit: float | None = None) -> LPSolution | None:
         """Solve the LP within ``time_limit`` seconds of this call (None: no limit); None when
         the limit stopped HiGHS or it ended without an optimum even from a cold start (numerical
         trouble, seen once as status ``kUnknown`` on Chao's p5.2.v): the caller then treats
         the node as stopped, never as solved."""
-        self._set_time_limit(time_limit)
+        set_time_limit(self.model, time_limit)
         self.model.run()
         status = self.model.getModelStatus()
         if status not in (highspy.HighsModelStatus.kOptimal,
