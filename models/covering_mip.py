@@ -20,7 +20,9 @@ cut off in a loop:
   fastest speed (legs and service) with the direct legs from the depot to one of its ends and
   from the other to the end point exceeds T_max in both directions, gets the cut "not all of
   its edges": whatever comes before and after takes at least those direct legs (distances obey
-  the triangle inequality), so no UAV can fly a route that holds it.
+  the triangle inequality), so no UAV can fly a route that holds it. A segment that holds
+  the route's edge from the depot (or to the end) is flown in that direction only, so one
+  direction must exceed T_max (a whole route: its own time).
 
 The undirected model has half the variables of the one over arcs and a stronger relaxation:
 it decides p4.2.s in 11 s where the directed one took 45 s (development runs). An optimum
@@ -31,6 +33,7 @@ plan that serves every target.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -45,8 +48,11 @@ from .master import set_time_limit
 MAX_TARGETS = 150
 #: Infeasible-segment cuts added per route and round at most.
 SEGMENT_CUTS = 20
-#: Slack on HiGHS' values: a time must exceed T_max by more than this to cut.
-TOLERANCE = 1e-6
+#: An optimum excludes its number of routes only when HiGHS' dual bound exceeds the budget
+#: by this share of it: the costs are scaled to at most 1 and the absolute gap is 0, yet
+#: HiGHS' own tolerances are absolute (on coordinates near 1e-5 a reported optimum came out
+#: above the budget while a cover within it existed).
+BUDGET_MARGIN = 1e-6
 
 
 @dataclass
@@ -84,13 +90,15 @@ class _EdgeModel:
         self.from_depot = np.concatenate([[0.0], instance.dist[0, targets], [0.0]])
         self.to_end = np.concatenate([[0.0], last, [0.0]])
         edges = self.cost.size
+        self.scale = 1.0 / max(float(self.cost.max()), np.finfo(float).tiny)
         model = highspy.Highs()
         model.setOptionValue("output_flag", False)
         model.setOptionValue("threads", 1)
         model.setOptionValue("mip_rel_gap", 0.0)
+        model.setOptionValue("mip_abs_gap", 0.0)
         model.addVars(edges, np.zeros(edges), np.ones(edges))
         every = np.arange(edges, dtype=np.int32)
-        model.changeColsCost(edges, every, self.cost)
+        model.changeColsCost(edges, every, self.cost * self.scale)
         model.changeColsIntegrality(edges, every,
                                     np.full(edges, highspy.HighsVarType.kInteger))
         self.model = model
@@ -105,8 +113,9 @@ class _EdgeModel:
         return self.edge[(a, b) if a < b else (b, a)]
 
     def solve(self, seconds: float) -> np.ndarray | None | bool:
-        """The used edges of an optimum; False when the MIP is infeasible or its optimum
-        exceeds the budget; None when the time ran out (or HiGHS ended otherwise)."""
+        """The used edges of an optimum; False when the MIP is infeasible or its dual bound
+        exceeds the budget (by :data:`BUDGET_MARGIN`); None when the time ran out (or HiGHS
+        ended otherwise)."""
         set_time_limit(self.model, seconds)
         self.model.run()
         status = self.model.getModelStatus()
@@ -114,7 +123,8 @@ class _EdgeModel:
             return False
         if status != highspy.HighsModelStatus.kOptimal:
             return None
-        if self.model.getInfo().objective_function_value > self.budget:
+        dual_bound = self.model.getInfo().mip_dual_bound / self.scale
+        if dual_bound > self.budget + BUDGET_MARGIN * abs(self.budget):
             return False
         return np.flatnonzero(np.array(self.model.getSolution().col_value) > 0.5)
 
@@ -171,19 +181,24 @@ class _EdgeModel:
         self._row(np.flatnonzero(crossing), least, highspy.kHighsInf)
 
     def _infeasible_segments(self, path: list[int]) -> list[list[int]]:
-        """The edges of each minimal infeasible segment of ``path`` (local targets, see the
-        module docstring), at most :data:`SEGMENT_CUTS`."""
-        limit = self.instance.max_route_time + TOLERANCE
-        speed = self.vmax
+        """The edges of each minimal infeasible segment of the route ``path`` (local targets
+        from the depot's side; see the module docstring), at most :data:`SEGMENT_CUTS`. A
+        segment may hold the route's edge from the depot or to the end: it is then flown in
+        that direction only."""
+        # (the evaluator's limit, plus its tolerance again: this sum's order is not its own)
+        limit = self.instance.max_route_time + self.instance.tolerance
+        stops = [0, *path, self.end]
         found: list[tuple[int, int]] = []
-        for i in range(len(path)):
-            inner = self.service[path[i]]
-            for j in range(i + 1, len(path)):
-                inner += self.cost[self._between(path[j - 1], path[j])] / speed
-                inner += self.service[path[j]]
-                forward = self.from_depot[path[i]] + self.to_end[path[j]]
-                backward = self.from_depot[path[j]] + self.to_end[path[i]]
-                if inner + min(forward, backward) / speed > limit:
+        for i in range(len(stops) - 2):  # (a segment that starts at the last target: none)
+            inner = self.service[stops[i]]
+            for j in range(i + 1, len(stops)):
+                inner += self.cost[self._between(stops[j - 1], stops[j])] / self.vmax
+                inner += self.service[stops[j]]
+                forward = (self.from_depot[stops[i]] if i else 0.0) + (
+                    self.to_end[stops[j]] if j < len(stops) - 1 else 0.0)
+                backward = (math.inf if i == 0 or j == len(stops) - 1
+                            else self.from_depot[stops[j]] + self.to_end[stops[i]])
+                if inner + min(forward, backward) / self.vmax > limit:
                     # both directions only grow with the segment (triangle inequality), so
                     # the end j grows with i: the segment before ends at j at most, and
                     # holds this one when it ends at j too
@@ -191,7 +206,7 @@ class _EdgeModel:
                         found.pop()
                     found.append((i, j))
                     break
-        return [[self._between(path[q], path[q + 1]) for q in range(i, j)]
+        return [[self._between(stops[q], stops[q + 1]) for q in range(i, j)]
                 for i, j in found[:SEGMENT_CUTS]]
 
     def plan(self, paths: list[list[int]]) -> list[list[int]] | None:

@@ -141,3 +141,19 @@ def solved_tiny_instances(count: int, seed: int, end_point: bool = False):
         if end_point:
             instance = with_end_point(instance)
         yield index, instance, brute_force_optimum(instance)[0]
+
+
+def cover_route_counts(instance: Instance, targets) -> set[int]:
+    """The numbers of non-empty routes with which some plan serves every one of ``targets``
+    (ids; the others unserved: serving more only adds time)."""
+    K = instance.num_uavs
+    limit = instance.tmax + instance.tolerance
+    fastest = [_fastest_orders(instance, k)[0] for k in range(K)]
+    counts: set[int] = set()
+    for owners in itertools.product(range(K), repeat=len(targets)):
+        masks = [0] * K
+        for target, owner in zip(targets, owners, strict=True):
+            masks[owner] |= 1 << (int(target) - 1)
+        if all(fastest[k][masks[k]] <= limit for k in range(K)):
+            counts.add(sum(1 for mask in masks if mask))
+    return counts

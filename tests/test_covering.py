@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from oracle import brute_force_optimum, random_tiny_instance, with_end_point
+from oracle import brute_force_optimum, cover_route_counts, random_tiny_instance, with_end_point
 
 import etop
 from etop import chao, evaluate
@@ -70,9 +70,12 @@ def test_exact_reports_the_covering_bound_where_column_generation_cannot_converg
 
 
 @pytest.mark.parametrize("end_point", [False, True])
-def test_the_covering_mip_agrees_with_brute_force(end_point: bool) -> None:
-    # Each number of routes the MIP excludes must be one no plan serving every target uses,
-    # and each plan it returns must pass the evaluator and serve them all.
+@pytest.mark.parametrize("scale", [1.0, 1e-5])
+def test_the_covering_mip_agrees_with_brute_force(end_point: bool, scale: float) -> None:
+    # For each number of routes: excluded only when brute force finds no plan serving every
+    # target with that many non-empty routes; a plan returned passes the evaluator and serves
+    # them all. Also at coordinates near 1e-5, where HiGHS' absolute tolerances exceed the
+    # budget's slack (an optimum there once came out above the budget, a cover within it).
     rng = np.random.default_rng(7 + end_point)
     excluded = plans = 0
     for trial in range(60):
@@ -80,18 +83,21 @@ def test_the_covering_mip_agrees_with_brute_force(end_point: bool) -> None:
         if end_point:
             instance = with_end_point(instance)
         instance = instance.replace(tmax=instance.tmax * float(rng.uniform(0.3, 2.0)))
+        if scale != 1.0:
+            end = None if instance.end is None else tuple(scale * c for c in instance.end)
+            instance = instance.replace(x=instance.x * scale, y=instance.y * scale, end=end,
+                                        service=instance.service * scale,
+                                        tmax=instance.tmax * scale)
         targets = covered_targets(instance)
         if targets.size < 2:
             continue
-        optimum, best = brute_force_optimum(instance)
-        used = sum(1 for route in best if route)
+        counts = cover_route_counts(instance, targets)
         for routes in range(1, min(instance.num_uavs, targets.size) + 1):
             answer = cover_with_routes(instance, targets, routes,
                                        route_budget(instance, targets, routes), np.inf)
             if answer.excluded:
                 excluded += 1
-                assert not (optimum >= instance.reachable_reward - 1e-9 and routes == used), \
-                    trial
+                assert routes not in counts, trial
             if answer.plan is not None:
                 plans += 1
                 evaluation = evaluate(instance, answer.plan)
@@ -100,6 +106,17 @@ def test_the_covering_mip_agrees_with_brute_force(end_point: bool) -> None:
             if len(set(instance.speeds)) == 1:  # (any routes fit any UAV: always decided)
                 assert answer.excluded or answer.plan is not None, trial
     assert excluded > 10 and plans > 10
+
+
+def test_the_exact_solver_takes_a_plan_of_the_covering_mip() -> None:
+    # p4.3.b (3 UAVs, Held-Karp at 0.994 of the budget): without an incumbent heuristic the
+    # covering MIP finds a plan that serves every target, and that proves it.
+    instance = chao.load("p4.3.b")
+    etop.solve(etop.suite_instance("small-00"), "exact")  # compiled before the clock
+    result = etop.solve(instance, "exact", time_limit=30, incumbent_method="none")
+    assert result.status == "optimal" and result.stats["proof"] == "collect_all"
+    assert evaluate(instance, result.plan).reward == instance.reachable_reward == 38
+    assert result.seconds < 30
 
 
 def test_the_covering_mip_closes_what_held_karp_cannot_on_chao_p4_2_s() -> None:
@@ -111,3 +128,17 @@ def test_the_covering_mip_closes_what_held_karp_cannot_on_chao_p4_2_s() -> None:
     answer = covering_bound(instance, mip_deadline=np.inf)
     assert answer.bound == 1305 >= chao.best_known("p4.2.s")
     assert answer.plan is None
+
+
+def test_the_covering_mip_holds_at_tiny_coordinates() -> None:
+    # Coordinates near 1e-6: HiGHS' absolute tolerances are larger than the budget's slack.
+    # A plan serves all six targets (brute force), so the covering bound must stay 6; an
+    # unscaled MIP reported an optimum above the budget here and gave 5.
+    scale = 1e-6
+    instance = etop.Instance(name="tiny-coordinates", depot=(0.0, 0.0),
+                             x=np.array([0, 1, 0, 0, -1, 3.0]) * scale,
+                             y=np.array([3, -3, 3, -1, 1, 3.0]) * scale, reward=[1.0] * 6,
+                             service=np.array([9, 2, 1, 4, 8, 14.0]) * scale, speeds=[3.0],
+                             tmax=4.229016053088925e-05)
+    assert brute_force_optimum(instance)[0] == 6
+    assert covering_bound(instance, mip_deadline=np.inf).bound == 6
