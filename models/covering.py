@@ -29,6 +29,7 @@ import numba
 import numpy as np
 
 from etop.instance import Instance
+from etop.plan import Plan
 
 from .covering_mip import MAX_TARGETS as MIP_TARGETS
 from .covering_mip import cover_with_routes
@@ -133,11 +134,11 @@ def route_budget(instance: Instance, targets: np.ndarray, routes: int) -> float:
 
 @dataclass
 class Covering:
-    """The covering test's answer: ``bound`` on every plan's reward; ``plan`` (target ids
-    per UAV) when the test found a plan that serves every covered target."""
+    """The covering test's answer: ``bound`` on every plan's reward; ``plan`` when the test
+    found a plan that serves every covered target."""
 
     bound: float
-    plan: list[list[int]] | None = None
+    plan: Plan | None = None
 
 
 def covering_bound(instance: Instance, deadline: float = math.inf,

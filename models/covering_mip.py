@@ -41,6 +41,7 @@ import highspy
 import numpy as np
 
 from etop.instance import Instance
+from etop.plan import Plan
 
 from .master import set_time_limit
 
@@ -57,12 +58,12 @@ BUDGET_MARGIN = 1e-6
 
 @dataclass
 class CoveringAnswer:
-    """``excluded``: no ``routes`` routes serve every target; ``plan``: routes (target ids,
-    one list per UAV) that do; neither when the deadline came first or the routes found fit
-    no assignment to the UAVs."""
+    """``excluded``: no ``routes`` routes serve every target; ``plan``: a plan whose routes
+    do; neither when the deadline came first or the routes found fit no assignment to the
+    UAVs."""
 
     excluded: bool = False
-    plan: list[list[int]] | None = None
+    plan: Plan | None = None
 
 
 class _EdgeModel:
@@ -209,8 +210,8 @@ class _EdgeModel:
         return [[self._between(stops[q], stops[q + 1]) for q in range(i, j)]
                 for i, j in found[:SEGMENT_CUTS]]
 
-    def plan(self, paths: list[list[int]]) -> list[list[int]] | None:
-        """The routes ``paths`` as a plan (target ids per UAV), each flown from the depot's
+    def plan(self, paths: list[list[int]]) -> Plan | None:
+        """The routes ``paths`` as a plan, each flown from the depot's
         side, the most demanding to the fastest UAV; None when a route is too slow for the
         UAV it would get."""
         instance = self.instance
@@ -222,14 +223,14 @@ class _EdgeModel:
         # the speed each route needs; a faster UAV flies any route a slower one can
         need = [legs / max(instance.build_limit - service, 1e-12) for legs, service in travel]
         fastest = sorted(range(instance.num_uavs), key=lambda u: -instance.speeds[u])
-        plan: list[list[int]] = [[] for _ in range(instance.num_uavs)]
+        plan: list[tuple[int, ...]] = [() for _ in range(instance.num_uavs)]
         for r, uav in zip(sorted(range(len(paths)), key=lambda r: -need[r]), fastest,
                           strict=False):
             legs, service = travel[r]
             if legs / instance.speeds[uav] + service > instance.build_limit:
                 return None
-            plan[uav] = [int(self.targets[v - 1]) for v in paths[r]]
-        return plan
+            plan[uav] = tuple(int(self.targets[v - 1]) for v in paths[r])
+        return Plan(plan)
 
 
 def cover_with_routes(instance: Instance, targets: np.ndarray, routes: int, budget: float,

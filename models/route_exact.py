@@ -33,6 +33,7 @@ solve gets the time that is left.
 
 from __future__ import annotations
 
+import math
 import time
 
 from etop.errors import EtopError
@@ -93,6 +94,17 @@ def _heuristic_plan(instance: Instance, method: str, seed: int | None,
     return result.plan if result.status != ERROR else None
 
 
+def _proof_without_search(reward: float, reachable_reward: float,
+                          covering: float) -> str | None:
+    """``collect_all`` when ``reward`` is the reachable reward, ``covering`` when it reaches
+    the covering bound, else None."""
+    if reward >= reachable_reward - 1e-9:
+        return "collect_all"
+    if reward >= covering - 1e-9:
+        return "covering"
+    return None
+
+
 def solve_exact(instance: Instance, *, seed: int | None = None,
                 time_limit: float | None = None, warm_start: object = None,
                 incumbent_method: str = "best", incumbent_iterations: int | None = None,
@@ -145,8 +157,8 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         incumbent.offer(_heuristic_plan(instance, incumbent_method, seed, heuristic_seconds(),
                                         incumbent_iterations))
     clock.phase("incumbent")
-    if incumbent.reward >= reachable_reward - 1e-9:
-        stats["proof"] = "collect_all"
+    stats["proof"] = _proof_without_search(incumbent.reward, reachable_reward, math.inf)
+    if stats["proof"]:
         return finish(OPTIMAL)
 
     # Every plan misses a rewarded target when serving them all is impossible.
@@ -156,14 +168,10 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         instance, deadline=now + COVERING_SHARE * clock.remaining(),
         mip_deadline=None if time_limit is None else now + COVERING_MIP_SHARE * clock.remaining())
     covering = answer.bound
-    if answer.plan is not None:
-        incumbent.offer(Plan([tuple(route) for route in answer.plan]))
+    incumbent.offer(answer.plan)
     clock.phase("covering")
-    if incumbent.reward >= reachable_reward - 1e-9:
-        stats["proof"] = "collect_all"
-        return finish(OPTIMAL)
-    if incumbent.reward >= covering - 1e-9:
-        stats["proof"] = "covering"
+    stats["proof"] = _proof_without_search(incumbent.reward, reachable_reward, covering)
+    if stats["proof"]:
         return finish(OPTIMAL)
 
     problem = Problem(instance)
@@ -187,17 +195,16 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     elif bound < reachable_reward:
         stats["bound_source"] = "lagrangian"  # the root's column generation never converged
     if outcome == "optimal" or incumbent.reward >= bound - 1e-9:
-        if incumbent.reward >= reachable_reward - 1e-9:
-            stats["proof"] = "collect_all"
-        elif incumbent.reward >= covering - 1e-9:
-            stats["proof"] = "covering"
-        elif stats["root_bound"] is not None and incumbent.reward >= search.rounded(
-                stats["root_bound"]) - 1e-9:
-            stats["proof"] = "floor_lp"
-        elif search.stats["nodes"] <= 1 and search.root_enumerated:
-            stats["proof"] = "enumeration"
-        else:
-            stats["proof"] = "branch_and_price"
+        proof = _proof_without_search(incumbent.reward, reachable_reward, covering)
+        if proof is None:
+            if stats["root_bound"] is not None and incumbent.reward >= search.rounded(
+                    stats["root_bound"]) - 1e-9:
+                proof = "floor_lp"
+            elif search.stats["nodes"] <= 1 and search.root_enumerated:
+                proof = "enumeration"
+            else:
+                proof = "branch_and_price"
+        stats["proof"] = proof
         return finish(OPTIMAL)
     return finish(TIME_LIMIT if clock.expired() else FEASIBLE)
 

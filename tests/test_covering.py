@@ -13,18 +13,24 @@ from etop.models.covering import covered_targets, covering_bound, route_budget
 from etop.models.covering_mip import cover_with_routes
 
 
+def _near_covering(seed: int, count: int, end_point: bool):
+    """``(trial, instance)``: random tiny instances (with an end point when ``end_point``)
+    whose T_max is 0.3-2 times the generator's, around what serving every target needs."""
+    rng = np.random.default_rng(seed)
+    for trial in range(count):
+        instance = random_tiny_instance(rng, f"tiny-{trial}")
+        if end_point:
+            instance = with_end_point(instance)
+        yield trial, instance.replace(tmax=instance.tmax * float(rng.uniform(0.3, 2.0)))
+
+
 @pytest.mark.parametrize("end_point", [False, True])
 def test_never_refutes_a_plan_that_serves_every_target(end_point: bool) -> None:
     # Random tiny instances with time limits around what serving every target needs: where
     # brute force finds a plan serving all, the test must not call it impossible; where it
     # finds none, the test shows it on a good share.
-    rng = np.random.default_rng(41 + end_point)
     impossible = proven = 0
-    for trial in range(80):
-        instance = random_tiny_instance(rng, f"tiny-{trial}")
-        if end_point:
-            instance = with_end_point(instance)
-        instance = instance.replace(tmax=instance.tmax * float(rng.uniform(0.3, 2.0)))
+    for trial, instance in _near_covering(41 + end_point, 80, end_point):
         optimum, _ = brute_force_optimum(instance)
         shown = covering_bound(instance).bound < instance.reachable_reward
         if optimum >= instance.reachable_reward - 1e-9:
@@ -76,13 +82,8 @@ def test_the_covering_mip_agrees_with_brute_force(end_point: bool, scale: float)
     # target with that many non-empty routes; a plan returned passes the evaluator and serves
     # them all. Also at coordinates near 1e-5, where HiGHS' absolute tolerances exceed the
     # budget's slack (an optimum there once came out above the budget, a cover within it).
-    rng = np.random.default_rng(7 + end_point)
     excluded = plans = 0
-    for trial in range(60):
-        instance = random_tiny_instance(rng, f"tiny-{trial}")
-        if end_point:
-            instance = with_end_point(instance)
-        instance = instance.replace(tmax=instance.tmax * float(rng.uniform(0.3, 2.0)))
+    for trial, instance in _near_covering(7 + end_point, 60, end_point):
         if scale != 1.0:
             end = None if instance.end is None else tuple(scale * c for c in instance.end)
             instance = instance.replace(x=instance.x * scale, y=instance.y * scale, end=end,
