@@ -1,11 +1,13 @@
-"""``pyvrp``: PyVRP (a state-of-the-art open-source routing solver) as a benchmark peer.
+"""``pyvrp``: PyVRP (a state-of-the-art open-source routing solver) as a benchmark peer, and
+the exact solver's search for a plan that serves every reachable target.
 
-Needs the optional extra ``etop[peers]``. The ETOP instance becomes a prize-collecting VRP:
-every target an optional client with its reward as prize and its service time as service
-duration; one profile per speed class whose durations are the class's leg times; one
-vehicle type per class with as many vehicles as the class has UAVs and T_max as shift
-duration. Routes are open (legs back to the depot take no time and cost nothing) unless the
-instance has an end point, which becomes the vehicles' end depot.
+The ETOP instance becomes a prize-collecting VRP: every target an optional client with its
+reward as prize and its service time as service duration (with ``serve_all``, every target
+some UAV can reach is a required client instead); one profile per speed class whose
+durations are the class's leg times; one vehicle type per class with as many vehicles as the
+class has UAVs and T_max as shift duration. Routes are open (legs back to the depot take no
+time and cost nothing) unless the instance has an end point, which becomes the vehicles' end
+depot.
 
 PyVRP works in integers: times are multiplied by ``scale = TIME_RESOLUTION / T_max`` and
 every leg and service time is rounded **up** while the shift is rounded down, so every plan
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
@@ -42,20 +45,23 @@ def _pyvrp():
     try:
         import pyvrp
     except ImportError:
-        raise EtopError("the pyvrp method needs PyVRP: pip install 'etop[peers]'") from None
+        raise EtopError("the pyvrp method needs PyVRP: pip install pyvrp") from None
     return pyvrp
 
 
-def problem_data(instance: Instance):
-    """The PyVRP ``ProblemData`` of ``instance`` (see the module docstring)."""
+def problem_data(instance: Instance, serve_all: bool = False):
+    """The PyVRP ``ProblemData`` of ``instance`` (see the module docstring); ``serve_all``:
+    the targets some UAV can reach are required clients."""
     pyvrp = _pyvrp()
+    required = instance.reachable.any(axis=0) & serve_all
     n, has_end = instance.n, instance.end is not None
     scale = TIME_RESOLUTION / instance.tmax
     points = instance.points
     locations = [pyvrp.Location(float(x), float(y)) for x, y in points]
     depots = [pyvrp.Depot(0)] + ([pyvrp.Depot(n + 1)] if has_end else [])
     clients = [pyvrp.Client(i, service_duration=math.ceil(instance.service[i - 1] * scale),
-                            prize=round(instance.reward[i - 1] * PRIZE_SCALE), required=False)
+                            prize=round(instance.reward[i - 1] * PRIZE_SCALE),
+                            required=bool(required[i - 1]))
                for i in range(1, n + 1)]
     durations, costs, types = [], [], []
     for c, (speed, uavs) in enumerate(instance.speed_classes()):
@@ -75,23 +81,31 @@ def problem_data(instance: Instance):
 
 
 def solve_pyvrp(instance: Instance, *, seed: int | None = None,
-                time_limit: float | None = None, iterations: int | None = None) -> Result:
+                time_limit: float | None = None, iterations: int | None = None,
+                serve_all: bool = False) -> Result:
     """Solve with PyVRP's iterated local search; ``time_limit`` in seconds covers building
-    the model too. Without a limit it runs ``iterations`` (default DEFAULT_ITERATIONS)."""
+    the model too. Without a limit it runs ``iterations`` (default DEFAULT_ITERATIONS).
+    ``serve_all``: only a plan serving every reachable target counts; when PyVRP finds none
+    the status is ``no_solution`` and the plan empty."""
     start = time.perf_counter()
     if instance.n > MAX_TARGETS:
         raise EtopError(f"pyvrp handles at most {MAX_TARGETS} targets (this instance has "
                         f"{instance.n})")
     pyvrp = _pyvrp()
+    from pyvrp.exceptions import PenaltyBoundWarning
     from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
-    data = problem_data(instance)
+    data = problem_data(instance, serve_all)
     criteria = []
     if time_limit is not None:
         criteria.append(MaxRuntime(max(0.01, time_limit - (time.perf_counter() - start))))
     if iterations is not None or time_limit is None:
         criteria.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
-    result = pyvrp.solve(data, MultipleCriteria(criteria), seed=seed or 0, display=False)
+    with warnings.catch_warnings():
+        # PyVRP warns when its penalties peak, as they do where no plan serves every
+        # required target; the status says so already
+        warnings.simplefilter("ignore", PenaltyBoundWarning)
+        result = pyvrp.solve(data, MultipleCriteria(criteria), seed=seed or 0, display=False)
     classes = [list(uavs) for _, uavs in instance.speed_classes()]
     routes: list[list[int]] = [[] for _ in range(instance.num_uavs)]
     if result.best.is_feasible():
@@ -112,7 +126,9 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
 SOLVER = Solver(
     "pyvrp", solve_pyvrp,
     {"iterations": Param(int, low=1, help=f"iteration limit (none: {DEFAULT_ITERATIONS} "
-                                          "without a time limit)")},
+                                          "without a time limit)"),
+     "serve_all": Param(bool, help="serve every target some UAV can reach, or return no "
+                                   "plan")},
     description="PyVRP as a prize-collecting VRP (benchmark peer)",
-    requires=("pyvrp",), install="pip install 'etop[peers]'",
+    requires=("pyvrp",), install="pip install pyvrp",
 )

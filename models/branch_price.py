@@ -244,11 +244,16 @@ class BranchAndPrice:
 
     def __init__(self, problem: Problem, incumbent: Incumbent, clock: Clock,
                  settings: Settings,
-                 polish: Callable[[Plan], Plan | None] | None = None) -> None:
+                 polish: Callable[[Plan], Plan | None] | None = None,
+                 serve_all: Callable[[], Plan | None] | None = None) -> None:
         """``polish`` improves a plan (a heuristic warm-started from it); it is asked once,
         for the incumbent: when the root's LP is not closed by its own bound, or with a time
-        limit when the root's column generation reaches :data:`POLISH_AT` of it."""
+        limit when the root's column generation reaches :data:`POLISH_AT` of it.
+        ``serve_all`` looks for a plan serving every reachable target; it is asked once,
+        before ``polish``, when the root's bound rounds to the reachable reward (then
+        only such a plan closes the tree)."""
         self.polish = polish
+        self.serve_all = serve_all
         self.problem = problem
         self.incumbent = incumbent
         self.clock = clock
@@ -293,6 +298,17 @@ class BranchAndPrice:
         polish, self.polish = self.polish, None
         self.clock.phase(phase)
         self.offer(polish(self.incumbent.plan))
+        self.clock.phase("incumbent")
+
+    def serve_all_if_bound_is_total(self, bound: float) -> None:
+        """Ask ``serve_all`` for a plan, the first time only, when ``bound`` (the root's)
+        rounds to the reachable reward; its time is charged to ``incumbent``."""
+        if (self.serve_all is None or self.clock.expired()
+                or self.rounded(bound) < self.problem.instance.reachable_reward - 1e-9):
+            return
+        serve_all, self.serve_all = self.serve_all, None
+        self.clock.phase("root_column_generation")
+        self.offer(serve_all())
         self.clock.phase("incumbent")
 
     def polish_if_due(self, phase: str) -> None:
@@ -751,6 +767,9 @@ class BranchAndPrice:
                     and self.clock.remaining() > COLUMN_MIP_SECONDS)):
             self.column_mip()
             self.clock.phase("column_mip")
+        if (is_root and result.converged and plan is None
+                and self.rounded(node.bound) >= self.cutoff()):
+            self.serve_all_if_bound_is_total(node.bound)
         if (is_root and result.converged and plan is None
                 and self.rounded(node.bound) >= self.cutoff()):
             self.polish_incumbent("root_column_generation")

@@ -28,8 +28,12 @@ heuristic runs at most :data:`INCUMBENT_ITERATIONS` iterations and stops after
 the cap only stops it, so its plans do not depend on the clock (nor on whether there is a
 time limit) unless the cap binds; without a time limit the solver is deterministic. A second
 such call, warm-started from the incumbent, follows at a root its bound does not close (see
-:class:`.BranchAndPrice`). Every phase honours the time limit: the labelling checks a
-deadline inside its compiled loop, each HiGHS solve gets the time that is left.
+:class:`.BranchAndPrice`). Where the root's bound is the reachable reward, only a plan
+serving every reachable target can close the tree: the registered :data:`SERVE_ALL_METHOD`
+is asked once for one (``serve_all=True``, :data:`SERVE_ALL_ITERATIONS` iterations, capped
+at :data:`SERVE_ALL_SHARE` of the time left). Every phase honours the time limit: the
+labelling checks a deadline inside its compiled loop, each HiGHS solve gets the time that is
+left.
 """
 
 from __future__ import annotations
@@ -68,22 +72,35 @@ COVERING_SHARE = 0.05
 #: decides) may take this share of the time left (it decided p4.2.s in 8 s and p4.4.t in
 #: 10 s; where it does not decide, the root would rarely have converged either).
 COVERING_MIP_SHARE = 0.5
+#: The registered heuristic asked for a plan serving every reachable target when the root's
+#: bound is the reachable reward; PyVRP's penalised search finds such plans where etop's
+#: searches seldom do (medium-01, whose bound is its total 352: with 3000 iterations
+#: PyVRP served all 60 targets on 4 of 6 seeds, in about 4.3 s each).
+SERVE_ALL_METHOD = "pyvrp"
+#: Its iterations; the time cap below only stops it.
+SERVE_ALL_ITERATIONS = 3000
+#: Its cap, as a share of the time left (with a time limit).
+SERVE_ALL_SHARE = 0.6
 
 
 def _heuristic_plan(instance: Instance, method: str, seed: int | None,
                     time_limit: float | None, iterations: int | None,
-                    warm_start: Plan | None = None):
-    """A plan from the registered heuristic ``method`` ("" or "none": no plan) within
-    ``time_limit`` seconds; a method that declares an ``iterations`` parameter is given
-    ``iterations`` (None: :data:`INCUMBENT_ITERATIONS`; ``time_limit`` only caps them), one
-    that declares ``warm_start`` the plan ``warm_start``, one that declares ``patience``
-    :data:`INCUMBENT_PATIENCE`."""
+                    warm_start: Plan | None = None, **params: object):
+    """A plan from the registered heuristic ``method`` ("" or "none": no plan; also None
+    when the method's modules are not installed) within ``time_limit`` seconds; a method
+    that declares an ``iterations`` parameter is given ``iterations`` (None:
+    :data:`INCUMBENT_ITERATIONS`; ``time_limit`` only caps them), one that declares
+    ``warm_start`` the plan ``warm_start``, one that declares ``patience``
+    :data:`INCUMBENT_PATIENCE`; ``params`` go to the method as they are."""
     if method in ("", "none"):
         return None
     solver = get_solver(method)
+    if solver.missing():
+        return None
     if iterations is None:
         iterations = INCUMBENT_ITERATIONS
-    params: dict = {"iterations": iterations} if "iterations" in solver.params else {}
+    if "iterations" in solver.params:
+        params["iterations"] = iterations
     if warm_start is not None:
         if "warm_start" not in solver.params:
             return None
@@ -183,7 +200,13 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
         return _heuristic_plan(instance, incumbent_method, 1 if seed is None else seed + 1,
                                heuristic_seconds(), incumbent_iterations, warm_start=plan)
 
-    search = BranchAndPrice(problem, incumbent, clock, settings, polish)
+    def serve_all() -> Plan | None:
+        """A plan serving every reachable target, or None."""
+        cap = None if time_limit is None else SERVE_ALL_SHARE * clock.remaining()
+        return _heuristic_plan(instance, SERVE_ALL_METHOD, seed, cap, SERVE_ALL_ITERATIONS,
+                               serve_all=True)
+
+    search = BranchAndPrice(problem, incumbent, clock, settings, polish, serve_all)
     outcome, tree_bound = search.run(reachable_reward)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)

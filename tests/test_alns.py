@@ -333,6 +333,20 @@ def test_pyvrp_plans_are_feasible_and_near_the_optimum_on_tiny_instances(end_poi
         assert 0.8 * optimum - 1e-9 <= result.reward <= optimum + 1e-9
 
 
+@pytest.mark.parametrize("end_point", [False, True])
+def test_pyvrp_serve_all_serves_every_reachable_target_exactly_where_a_plan_can(end_point):
+    outcomes = set()
+    for index, instance, optimum in solved_tiny_instances(12, 3, end_point):
+        result = etop.solve(instance, "pyvrp", seed=index, iterations=300, serve_all=True)
+        evaluation = etop.evaluate(instance, result.routes)
+        assert evaluation.feasible
+        can = optimum >= instance.reachable_reward - 1e-9  # the brute force serves them all
+        assert result.status == ("feasible" if can else "no_solution")
+        assert evaluation.reward == (instance.reachable_reward if can else 0.0)
+        outcomes.add(can)
+    assert outcomes == {False, True}
+
+
 def test_the_scale_study_suites_follow_the_paper_rule():
     xl, xxl = etop.suite_instance("xl-03"), etop.suite_instance("xxl-tight-00")
     assert (xl.num_uavs, xl.n, xl.tmax) == (30, 300, pytest.approx(30000 / 15))

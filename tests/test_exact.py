@@ -284,6 +284,35 @@ def test_proof_by_collecting_every_reachable_target() -> None:
     assert result.reward == instance.reachable_reward == result.bound
 
 
+def test_a_root_bound_at_the_reachable_reward_asks_once_for_a_plan_serving_every_target(
+        monkeypatch) -> None:
+    """medium-01's root bound is its total, 352: only a plan serving all 60 targets proves
+    it. Without an incumbent heuristic that plan comes from the serve-all call (PyVRP);
+    an instance whose root bound is below the total never asks for one."""
+    from etop.models import route_exact
+
+    asked = []
+    real = route_exact._heuristic_plan
+
+    def spy(instance, method, *args, **params):
+        plan = real(instance, method, *args, **params)
+        if params.get("serve_all"):
+            asked.append((method, None if plan is None else evaluate(instance, plan).reward))
+        return plan
+
+    monkeypatch.setattr(route_exact, "_heuristic_plan", spy)
+    instance = _small("medium-01")
+    result = etop.solve(instance, "exact", incumbent_method="none")
+    _check(instance, result)
+    assert asked == [(route_exact.SERVE_ALL_METHOD, instance.reachable_reward)]
+    assert (result.status, result.stats["proof"], result.reward) == (
+        "optimal", "collect_all", instance.reachable_reward)
+    asked.clear()
+    below = _small("small-03")
+    result = etop.solve(below, "exact", **QUICK)
+    assert result.stats["root_bound"] < below.reachable_reward and asked == []
+
+
 def test_without_enumeration_branching_proves_the_optimum() -> None:
     instance = _small("small-09")
     proven = etop.solve(instance, "exact", **QUICK)
