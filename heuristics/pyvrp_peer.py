@@ -85,15 +85,15 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
                 serve_all: bool = False) -> Result:
     """Solve with PyVRP's iterated local search; ``time_limit`` in seconds covers building
     the model too. Without a limit it runs ``iterations`` (default DEFAULT_ITERATIONS).
-    ``serve_all``: only a plan serving every reachable target counts; when PyVRP finds none
-    the status is ``no_solution`` and the plan empty."""
+    ``serve_all``: only a plan serving every reachable target counts; the search stops at
+    the first one, and when it finds none the status is ``no_solution`` and the plan empty."""
     start = time.perf_counter()
     if instance.n > MAX_TARGETS:
         raise EtopError(f"pyvrp handles at most {MAX_TARGETS} targets (this instance has "
                         f"{instance.n})")
     pyvrp = _pyvrp()
     from pyvrp.exceptions import PenaltyBoundWarning
-    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+    from pyvrp.stop import FirstFeasible, MaxIterations, MaxRuntime, MultipleCriteria
 
     data = problem_data(instance, serve_all)
     criteria = []
@@ -101,6 +101,8 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
         criteria.append(MaxRuntime(max(0.01, time_limit - (time.perf_counter() - start))))
     if iterations is not None or time_limit is None:
         criteria.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
+    if serve_all:  # every plan serving them all has the same reward: the first one will do
+        criteria.append(FirstFeasible())
     with warnings.catch_warnings():
         # PyVRP warns when its penalties peak, as they do where no plan serves every
         # required target; the status says so already

@@ -74,8 +74,8 @@ COVERING_SHARE = 0.05
 COVERING_MIP_SHARE = 0.5
 #: The registered heuristic asked for a plan serving every reachable target when the root's
 #: bound is the reachable reward; PyVRP's penalised search finds such plans where etop's
-#: searches seldom do (medium-01, whose bound is its total 352: with 3000 iterations
-#: PyVRP served all 60 targets on 4 of 6 seeds, in about 4.3 s each).
+#: searches seldom do (medium-01, whose bound is its total 352: within 3000 iterations
+#: PyVRP served all 60 targets on 4 of 6 seeds, stopping there after 1 229-2 757 of them).
 SERVE_ALL_METHOD = "pyvrp"
 #: Its iterations; the time cap below only stops it.
 SERVE_ALL_ITERATIONS = 3000
