@@ -107,7 +107,8 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
         # PyVRP warns when its penalties peak, as they do where no plan serves every
         # required target; the status says so already
         warnings.simplefilter("ignore", PenaltyBoundWarning)
-        result = pyvrp.solve(data, MultipleCriteria(criteria), seed=seed or 0, display=False)
+        result = pyvrp.solve(data, MultipleCriteria(criteria), seed=seed or 0, display=False,
+                             collect_stats=False)
     classes = [list(uavs) for _, uavs in instance.speed_classes()]
     routes: list[list[int]] = [[] for _ in range(instance.num_uavs)]
     if result.best.is_feasible():
