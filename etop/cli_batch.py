@@ -22,7 +22,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from etop.batch import dask_executor, read_results, results_path, run_batch
+from etop.batch import dask_executor, read_results, result_key, results_path, run_batch
 from etop.errors import EtopError
 from etop.instance import Instance
 from etop.io import load_instance
@@ -32,6 +32,8 @@ from etop.solvers import get_solver
 from etop.suites import SUITES, resolve_instance, suite
 
 INSTANCE_SUFFIXES = (".json", ".txt")
+#: Where ``etop benchmark`` writes by default: the committed results.
+BENCHMARK_FOLDER = "results"
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,9 @@ def parse_seeds(text: str) -> int | list[int]:
         raise EtopError(f"--seeds expects a count or a comma list, got {text!r}") from None
     if not values:
         raise EtopError("--seeds is empty")
+    repeated = sorted({value for value in values if values.count(value) > 1})
+    if repeated:
+        raise EtopError(f"--seeds lists seed {repeated[0]} more than once")
     return values[0] if len(values) == 1 and "," not in text else values
 
 
@@ -140,9 +145,16 @@ def _executor(args: argparse.Namespace):
     return dask_executor(args.dask) if args.dask else None
 
 
-def _summary(results: list, seconds: float, path: Path) -> str:
+def _summary(results: list, seconds: float, path: Path, reused: int) -> str:
     errors = sum(result.status == ERROR for result in results)
-    return f"{len(results)} runs ({errors} errors) recorded in {path}; {seconds:.1f} s"
+    return (f"{len(results)} runs ({errors} errors) recorded in {path}: "
+            f"{len(results) - reused} new, {reused} already there; {seconds:.1f} s")
+
+
+def _recorded_keys(out: str | Path) -> set:
+    """The run keys of the results ``out`` (a batch's folder or .jsonl) holds already."""
+    path = results_path(out)
+    return {result_key(result) for result in read_results(path)} if path.is_file() else set()
 
 
 def _write_report(report: Report, out: Path, plots: bool,
@@ -159,16 +171,22 @@ def _write_report(report: Report, out: Path, plots: bool,
 
 # ---- commands ------------------------------------------------------------------------------
 def cmd_batch(args: argparse.Namespace) -> int:
+    """Exit status 1 when a run ended in ``error`` (every run stays recorded)."""
     instances = load_instances(_names(args.suite or ""), args.instances)
     methods = _names(args.methods)
+    for method in methods:  # a method that cannot run here fails now, not once per run
+        get_solver(method).check_available()
+    seeds = parse_seeds(args.seeds)
+    before = _recorded_keys(args.out)
     start = time.perf_counter()
-    results = run_batch(instances, methods, parse_seeds(args.seeds), _executor(args),
+    results = run_batch(instances, methods, seeds, _executor(args),
                         args.out, time_limit=parse_time_limits(args.time_limit, methods),
                         params=parse_method_params(args.param), jobs=args.jobs,
                         progress=not args.quiet)
-    print(_summary(results, time.perf_counter() - start, results_path(args.out)),
+    reused = sum(result_key(result) in before for result in results)
+    print(_summary(results, time.perf_counter() - start, results_path(args.out), reused),
           file=sys.stderr)
-    return 0
+    return 1 if any(result.status == ERROR for result in results) else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -184,6 +202,13 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_benchmark(args: argparse.Namespace) -> int:
     if args.limit_instances is not None and args.limit_instances < 1:
         raise EtopError(f"--limit-instances is {args.limit_instances}, expected >= 1")
+    smoke = [option for option, value in (("--seeds", args.seeds), ("--methods", args.methods),
+                                          ("--limit-instances", args.limit_instances))
+             if value is not None]
+    if args.out is None and smoke:
+        raise EtopError(f"{' and '.join(smoke)} make a partial run: give it its own --out "
+                        f"folder (the default, {BENCHMARK_FOLDER}/, holds the full benchmark)")
+    args.out = args.out or BENCHMARK_FOLDER
     spec = BENCHMARK
     methods = _names(args.methods) if args.methods else _available(spec.methods)
     limits = {method: spec.time_limits.get(method) for method in methods}
@@ -241,13 +266,19 @@ def _available(methods: Sequence[str]) -> list[str]:
 
 
 def _source_version() -> str:
-    """The git commit of the etop checkout this runs from, or the package version."""
+    """The git commit of the etop checkout this runs from (an editable install), or the
+    package version: an installed copy may sit inside a checkout (a venv in the clone)
+    whose commit is not the code that runs, so the commit counts only when git tracks this
+    very file."""
+    here = Path(__file__)
     try:
+        subprocess.run(["git", "ls-files", "--error-unmatch", here.name], capture_output=True,
+                       cwd=here.parent, timeout=10, check=True)
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=Path(__file__).parent, timeout=10, check=True)
+                                text=True, cwd=here.parent, timeout=10, check=True)
         return f"git commit {commit.stdout.strip()}"
     except (OSError, subprocess.SubprocessError):
-        return f"etop {metadata.version('etop')}"
+        return f"etop {metadata.version('etop')} (installed)"
 
 
 def add_commands(subparsers: argparse._SubParsersAction) -> None:
@@ -280,7 +311,8 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(run=cmd_report)
 
     p = subparsers.add_parser("benchmark", help="rerun the committed benchmark into a folder")
-    p.add_argument("--out", "-o", default="results", help="folder (default results)")
+    p.add_argument("--out", "-o", help=f"folder (default {BENCHMARK_FOLDER}; a smoke run "
+                   "with --seeds, --methods or --limit-instances needs its own)")
     p.add_argument("--seeds", help="override every suite's seed count (e.g. 1 for a smoke run)")
     p.add_argument("--methods", "-m", help="comma list: a subset of the benchmark's methods "
                    "(or others, without time limits) for smoke runs")

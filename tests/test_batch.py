@@ -20,6 +20,7 @@ from etop import EtopError
 from etop.batch import dask_executor, read_results, result_key, run_key
 from etop.cli import main
 from etop.result import ERROR
+from etop.solvers import Solver
 
 TESTS = Path(__file__).parent
 
@@ -187,9 +188,10 @@ def test_cli_batch_and_report(tmp_path, capsys):
     args = ["batch", "--instances", str(folder), "small-01", "-m", "greedy,boom",
             "--seeds", "0,1", "--time-limit", "5", "--time-limit", "greedy=2", "--jobs", "2",
             "--out", str(tmp_path / "runs"), "--quiet"]
-    assert main(args) == 0
-    assert "9 runs (3 errors)" in capsys.readouterr().err
-    assert main(args) == 0  # resumed: nothing left to run
+    assert main(args) == 1  # a run ended in error: every run is recorded all the same
+    assert "9 runs (3 errors) recorded" in capsys.readouterr().err
+    assert main(args) == 1  # resumed: nothing left to run
+    assert ": 0 new, 9 already there;" in capsys.readouterr().err
     assert len(_lines(tmp_path / "runs" / "results.jsonl")) == 9
     assert main(["report", str(tmp_path / "runs"), "-o", str(tmp_path / "report"),
                  "--instances", str(folder), "--no-plots"]) == 0
@@ -199,6 +201,31 @@ def test_cli_batch_and_report(tmp_path, capsys):
     assert main(["batch", "--suite", "small", "-m", "greedy", "--param", "greedy=1",
                  "--out", str(tmp_path / "x")]) == 2
     assert "METHOD.KEY=VALUE" in capsys.readouterr().err
+
+
+def test_cli_batch_refuses_repeated_seeds_and_methods_it_cannot_run_before_running(
+        tmp_path, capsys):
+    out = tmp_path / "runs"
+    assert main(["batch", "--suite", "small", "-m", "greedy,ga", "--seeds", "1,2,1",
+                 "--out", str(out), "--quiet"]) == 2
+    assert "--seeds lists seed 1 more than once" in capsys.readouterr().err
+    etop.register("needs-absent", Solver("needs-absent", batch_solvers.slow,
+                                         requires=("etop_absent_module",),
+                                         install="pip install absent"))
+    assert main(["batch", "--instances", "small-00", "-m", "greedy,needs-absent",
+                 "--out", str(out), "--quiet"]) == 2
+    assert "needs-absent' needs etop_absent_module: pip install absent" in \
+        capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_benchmark_refuses_a_smoke_run_into_the_committed_results(
+        tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["benchmark", "--seeds", "1", "--limit-instances", "1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--seeds and --limit-instances make a partial run" in err and "--out" in err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_cli_benchmark_smoke_run(tmp_path, capsys):
