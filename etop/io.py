@@ -206,7 +206,15 @@ def plan_to_dict(plan: PlanLike, instance_name: str = "") -> dict:
 
 
 def plan_from_dict(data: Any, where: str = "plan") -> Plan:
-    """Parse a plan's JSON form; ids must be integers (range checks are the evaluator's)."""
+    """Parse a plan's JSON form, or the plan of a result record (``etop solve --json``, one
+    line of a batch's results.jsonl); ids must be integers (range checks are the
+    evaluator's)."""
+    if isinstance(data, list):
+        raise EtopError(f'{where}: expected a JSON object {{"format": "{PLAN_FORMAT}", '
+                        '"routes": [[target ids of UAV 0], ...]}, not a bare list')
+    if isinstance(data, dict) and "format" not in data and {"method", "routes"} <= set(data):
+        data = {"format": PLAN_FORMAT, "routes": data["routes"],
+                "instance": data.get("instance", "")}
     _check_format(data, PLAN_FORMAT, where)
     routes = _require(data, "routes", list, where)
     for k, route in enumerate(routes):

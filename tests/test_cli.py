@@ -120,6 +120,20 @@ def test_evaluate_exit_codes_and_json(files):
     assert data["feasible"] is False and "over tmax" in data["violations"][0]
 
 
+def test_evaluate_takes_the_output_of_solve_json_and_explains_a_bare_list(files):
+    folder, _ = files
+    solved = run("solve", folder / "inst.json", "-m", "greedy", "--json")
+    assert solved.returncode == 0
+    (folder / "solved.json").write_text(solved.stdout)
+    result = run("evaluate", folder / "inst.json", folder / "solved.json", "--json")
+    assert result.returncode == 0
+    assert json.loads(result.stdout)["reward"] == json.loads(solved.stdout)["reward"]
+    (folder / "bare.json").write_text(json.dumps(json.loads(solved.stdout)["routes"]))
+    result = run("evaluate", folder / "inst.json", folder / "bare.json")
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1
+    assert '"format": "etop-plan/1"' in result.stderr and "not a bare list" in result.stderr
+
+
 def test_generate_solve_evaluate_plot(tmp_path):
     assert run("generate", "--scale", "small", "--seed", "3", "-o", tmp_path / "i.json"
                ).returncode == 0
