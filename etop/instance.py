@@ -20,6 +20,16 @@ from etop.errors import EtopError
 _DIST_BLOCK_ENTRIES = 1 << 21
 
 
+def _entry(name: str, index: int) -> str:
+    """How an error names entry ``index`` of field ``name``: targets by id (1-based, as in
+    routes), UAVs by index (0-based, as in plans), other fields as ``name[index]``."""
+    if name in ("x", "y", "reward", "service"):
+        return f"target {index + 1}: {name}"
+    if name == "speeds":
+        return f"UAV {index}: speed"
+    return f"{name}[{index}]"
+
+
 def _frozen(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     try:
         array = np.array(values, dtype=np.float64).reshape(-1)
@@ -27,7 +37,7 @@ def _frozen(values: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
         raise EtopError(f"{name}: expected a list of numbers ({exc})") from None
     for index, value in enumerate(array):
         if not math.isfinite(value):
-            raise EtopError(f"{name}[{index}] is {value}, expected a finite number")
+            raise EtopError(f"{_entry(name, index)} is {value}, expected a finite number")
     array.setflags(write=False)
     return array
 
@@ -105,7 +115,7 @@ class Instance:
             if bad.size:
                 i = int(bad[0])
                 sign = ">" if strict else ">="
-                raise EtopError(f"{field_name}[{i}] is {values[i]:g}, expected {sign} 0")
+                raise EtopError(f"{_entry(field_name, i)} is {values[i]:g}, expected {sign} 0")
         try:
             tmax = float(self.tmax)
         except (TypeError, ValueError):

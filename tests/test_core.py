@@ -75,14 +75,14 @@ def base_fields(**changes):
 
 
 @pytest.mark.parametrize("changes, words", [
-    (dict(speeds=[1.0, -2.0]), "speeds[1]"),
-    (dict(speeds=[0.0]), "speeds[0]"),
+    (dict(speeds=[1.0, -2.0]), "UAV 1: speed is -2"),
+    (dict(speeds=[0.0]), "UAV 0: speed is 0"),
     (dict(speeds=[]), "at least one UAV"),
-    (dict(reward=[1, -1]), "reward[1]"),
-    (dict(service=[-1, 1]), "service[0]"),
+    (dict(reward=[1, -1]), "target 2: reward is -1"),
+    (dict(service=[-1, 1]), "target 1: service is -1"),
     (dict(tmax=0), "tmax"),
     (dict(tmax=float("inf")), "tmax"),
-    (dict(x=[1, float("nan")]), "x[1]"),
+    (dict(x=[1, float("nan")]), "target 2: x is nan"),
     (dict(y=[0]), "y: has 1 entries"),
     (dict(depot=(0, 0, 0)), "depot"),
 ])
