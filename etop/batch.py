@@ -11,11 +11,12 @@ with one ``write`` call and flushed to disk (``fsync``) before the next run is c
 so a batch killed at any moment loses at most the runs in flight. A torn last line (power loss)
 is ignored when reading and cut off before the file is appended to again. Running the same batch
 again skips every run already recorded; a run is identified by its :func:`run_key` (instance
-name, method, seed, parameters after defaults are filled in, time limit).
+name, method, seed, the parameters that differ from the method's defaults, time limit).
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import os
@@ -47,12 +48,34 @@ MAX_SEEDS = 100_000
 RunKey = tuple[str, str, "int | None", str, "float | None"]
 
 
+@functools.cache
+def _canonical_defaults(method: str) -> dict[str, str]:
+    """The method's parameter defaults as canonical JSON; none for a method this process
+    cannot load (its records then keep every parameter in their key). Cached: a batch keys
+    thousands of records."""
+    try:
+        defaults = get_solver(method).defaults
+    except EtopError:
+        return {}
+    return {name: _canonical(value) for name, value in defaults.items()}
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, default=_json_default)
+
+
 def run_key(instance: str, method: str, seed: int | None, params: Mapping[str, Any],
             time_limit: float | None = None) -> RunKey:
-    """The identity of a run: what resume compares (params as canonical JSON; the time limit
-    in seconds, since the same run with another limit is another experiment)."""
-    return (instance, method, seed, json.dumps(dict(params), sort_keys=True,
-                                               default=_json_default),
+    """The identity of a run: what resume compares (the time limit in seconds, since the same
+    run with another limit is another experiment). Of ``params`` only those that differ from
+    the method's current defaults count, as canonical JSON: a record made before a parameter
+    existed, or with a default spelt out, is the same run as one made with that default (a
+    new parameter's default keeps the method's old behaviour); a record made with a value
+    that is no longer the default is another run."""
+    defaults = _canonical_defaults(method)
+    explicit = {name: value for name, value in params.items()
+                if defaults.get(name) != _canonical(value)}
+    return (instance, method, seed, _canonical(explicit),
             None if time_limit is None else float(time_limit))
 
 

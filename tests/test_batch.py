@@ -19,6 +19,7 @@ import etop
 from etop import EtopError
 from etop.batch import dask_executor, read_results, result_key, run_key
 from etop.cli import main
+from etop.report import build_report
 from etop.result import ERROR
 from etop.solvers import Solver
 
@@ -129,6 +130,38 @@ def test_resume_skips_recorded_runs_and_deterministic_methods_run_once(tmp_path)
                                 out=tmp_path / "r.jsonl", progress=False, time_limit=8.0)
     assert calls[-1] == ("tiny-0", None, 8.0) and longer[0].time_limit == 8.0
     assert len(_lines(tmp_path / "r.jsonl")) == 10
+
+
+def test_a_record_made_before_a_parameter_existed_is_the_run_with_its_default(tmp_path):
+    """Records keep every parameter a method had when they were made; a parameter added
+    since (its default keeping the old behaviour) must not turn them into other runs."""
+    calls = []
+
+    def grown(instance, *, seed=None, time_limit=None, speed=1.0, new_option=False):
+        calls.append((seed, speed, new_option))
+        return etop.solve(instance, "greedy")
+
+    etop.register("grown", grown)
+    instances = tiny_instances(1)
+    out = tmp_path / "r.jsonl"
+    with ThreadPoolExecutor(1) as pool:
+        etop.run_batch(instances, ["grown"], seeds=[1, 2], executor=pool, out=out,
+                       progress=False)
+        records = _lines(out)
+        for record in records:  # as written before new_option existed
+            del record["params"]["new_option"]
+        out.write_text("".join(json.dumps(record) + "\n" for record in records))
+        calls.clear()
+        again = etop.run_batch(instances, ["grown"], seeds=[1, 2], executor=pool, out=out,
+                               progress=False)
+        assert calls == [] and len(again) == 2 and len(_lines(out)) == 2
+        assert len(build_report(read_results(out)).results) == 2
+        # a value other than the default is another run
+        etop.run_batch(instances, ["grown"], seeds=[1], executor=pool, out=out,
+                       progress=False, params={"grown": {"new_option": True}})
+    assert calls == [(1, 1.0, True)] and len(_lines(out)) == 3
+    assert run_key("i", "grown", 1, {"speed": 1.0}) == run_key("i", "grown", 1, {})
+    assert run_key("i", "grown", 1, {"speed": 2.0}) != run_key("i", "grown", 1, {})
 
 
 def test_bad_batches_raise_before_running(tmp_path):
