@@ -206,7 +206,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                                           ("--limit-instances", args.limit_instances))
              if value is not None]
     if args.out is None and smoke:
-        raise EtopError(f"{' and '.join(smoke)} make a partial run: give it its own --out "
+        verb = "make" if len(smoke) > 1 else "makes"
+        raise EtopError(f"{' and '.join(smoke)} {verb} a partial run: give it its own --out "
                         f"folder (the default, {BENCHMARK_FOLDER}/, holds the full benchmark)")
     args.out = args.out or BENCHMARK_FOLDER
     spec = BENCHMARK

@@ -118,8 +118,8 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
     seconds = time.perf_counter() - start
     if not result.best.is_feasible():
         status = NO_SOLUTION
-    elif time_limit is not None and iterations is None:
-        status = TIME_LIMIT
+    elif time_limit is not None and iterations is None and not serve_all:
+        status = TIME_LIMIT  # (serve_all stops at its first plan: the limit did not stop it)
     else:
         status = FEASIBLE
     return Result.from_plan(instance, "pyvrp", routes, status, seconds=seconds,

@@ -344,6 +344,9 @@ def test_pyvrp_serve_all_serves_every_reachable_target_exactly_where_a_plan_can(
         assert result.status == ("feasible" if can else "no_solution")
         assert evaluation.reward == (instance.reachable_reward if can else 0.0)
         outcomes.add(can)
+        if can:  # under a time limit the first such plan ends the run, not the limit
+            timed = etop.solve(instance, "pyvrp", seed=index, time_limit=5, serve_all=True)
+            assert timed.status == "feasible" and timed.seconds < 5
     assert outcomes == {False, True}
 
 
