@@ -302,9 +302,11 @@ class BranchAndPrice:
 
     def serve_all_if_bound_is_total(self, bound: float) -> None:
         """Ask ``serve_all`` for a plan, the first time only, when ``bound`` (the root's)
-        rounds to the reachable reward; its time is charged to ``incumbent``."""
+        rounds to the reachable reward and ``bound`` does not prune the root; its time is
+        charged to ``incumbent``."""
+        reachable = self.problem.instance.reachable_reward
         if (self.serve_all is None or self.clock.expired()
-                or self.rounded(bound) < self.problem.instance.reachable_reward - 1e-9):
+                or self.rounded(bound) < max(reachable - 1e-9, self.cutoff())):
             return
         serve_all, self.serve_all = self.serve_all, None
         self.clock.phase("root_column_generation")
@@ -767,12 +769,10 @@ class BranchAndPrice:
                     and self.clock.remaining() > COLUMN_MIP_SECONDS)):
             self.column_mip()
             self.clock.phase("column_mip")
-        if (is_root and result.converged and plan is None
-                and self.rounded(node.bound) >= self.cutoff()):
+        if is_root and result.converged and plan is None:
             self.serve_all_if_bound_is_total(node.bound)
-        if (is_root and result.converged and plan is None
-                and self.rounded(node.bound) >= self.cutoff()):
-            self.polish_incumbent("root_column_generation")
+            if self.rounded(node.bound) >= self.cutoff():  # (the plan may have closed it)
+                self.polish_incumbent("root_column_generation")
         if self.rounded(node.bound) < self.cutoff() or not result.converged or plan is not None:
             return []
         gap = result.lp.value - self.incumbent.reward
