@@ -263,6 +263,9 @@ def plan_tasks(instances: Iterable[Instance], methods: Sequence[str],
     for seed in seeds:
         check_seed(seed)
     seeds = [int(seed) for seed in seeds]
+    repeated = [seed for index, seed in enumerate(seeds) if seed in seeds[:index]]
+    if repeated:
+        raise EtopError(f"seeds: seed {repeated[0]} is listed more than once")
     limits = _per_method(time_limit, methods, "a time limit")
     for method, limit in limits.items():
         check_time_limit(limit, f"time limit of {method!r}")
@@ -270,6 +273,7 @@ def plan_tasks(instances: Iterable[Instance], methods: Sequence[str],
     plans = []
     for method in methods:
         solver = get_solver(method)
+        solver.check_available()  # a method that cannot run here fails now, not once per run
         values = solver.validate(options[method] or {})
         module = getattr(solver.function, "__module__", None)
         plans.append((method, None if module == "__main__" else module,

@@ -83,9 +83,6 @@ def parse_seeds(text: str) -> int | list[int]:
         raise EtopError(f"--seeds expects a count or a comma list, got {text!r}") from None
     if not values:
         raise EtopError("--seeds is empty")
-    repeated = sorted({value for value in values if values.count(value) > 1})
-    if repeated:
-        raise EtopError(f"--seeds lists seed {repeated[0]} more than once")
     return values[0] if len(values) == 1 and "," not in text else values
 
 
@@ -174,12 +171,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
     """Exit status 1 when a run ended in ``error`` (every run stays recorded)."""
     instances = load_instances(_names(args.suite or ""), args.instances)
     methods = _names(args.methods)
-    for method in methods:  # a method that cannot run here fails now, not once per run
-        get_solver(method).check_available()
-    seeds = parse_seeds(args.seeds)
     before = _recorded_keys(args.out)
     start = time.perf_counter()
-    results = run_batch(instances, methods, seeds, _executor(args),
+    results = run_batch(instances, methods, parse_seeds(args.seeds), _executor(args),
                         args.out, time_limit=parse_time_limits(args.time_limit, methods),
                         params=parse_method_params(args.param), jobs=args.jobs,
                         progress=not args.quiet)

@@ -241,7 +241,7 @@ def test_cli_batch_refuses_repeated_seeds_and_methods_it_cannot_run_before_runni
     out = tmp_path / "runs"
     assert main(["batch", "--suite", "small", "-m", "greedy,ga", "--seeds", "1,2,1",
                  "--out", str(out), "--quiet"]) == 2
-    assert "--seeds lists seed 1 more than once" in capsys.readouterr().err
+    assert "seeds: seed 1 is listed more than once" in capsys.readouterr().err
     etop.register("needs-absent", Solver("needs-absent", batch_solvers.slow,
                                          requires=("etop_absent_module",),
                                          install="pip install absent"))
