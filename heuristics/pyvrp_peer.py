@@ -80,6 +80,21 @@ def problem_data(instance: Instance, serve_all: bool = False):
     return pyvrp.ProblemData(locations, clients, depots, types, costs, durations)
 
 
+class Deadline:
+    """A PyVRP stopping criterion: stop once ``time.perf_counter()`` reaches ``deadline``.
+
+    PyVRP's own ``MaxRuntime`` starts its clock at its first call, after PyVRP's set-up
+    (neighbourhoods, the first solution), which is not counted: 0.3 s on 1000 targets
+    (xxl-tight-00 ran 5.3 s under a 5 s limit). A deadline fixed before the set-up counts it.
+    """
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+
+    def __call__(self, best_cost: float) -> bool:
+        return time.perf_counter() >= self.deadline
+
+
 def solve_pyvrp(instance: Instance, *, seed: int | None = None,
                 time_limit: float | None = None, iterations: int | None = None,
                 serve_all: bool = False) -> Result:
@@ -93,12 +108,12 @@ def solve_pyvrp(instance: Instance, *, seed: int | None = None,
                         f"{instance.n})")
     pyvrp = _pyvrp()
     from pyvrp.exceptions import PenaltyBoundWarning
-    from pyvrp.stop import FirstFeasible, MaxIterations, MaxRuntime, MultipleCriteria
+    from pyvrp.stop import FirstFeasible, MaxIterations, MultipleCriteria
 
     data = problem_data(instance, serve_all)
     criteria = []
     if time_limit is not None:
-        criteria.append(MaxRuntime(max(0.01, time_limit - (time.perf_counter() - start))))
+        criteria.append(Deadline(start + time_limit))
     if iterations is not None or time_limit is None:
         criteria.append(MaxIterations(DEFAULT_ITERATIONS if iterations is None else iterations))
     if serve_all:  # every plan serving them all has the same reward: the first one will do
