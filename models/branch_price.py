@@ -240,7 +240,8 @@ def search_stats() -> dict:
     return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
             "root_bound": None, "max_depth": 0, "mispricings": 0, "ng_growth_rounds": 0,
             "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0,
-            "strong_branching_lps": 0, "fixed_arcs": 0, "serve_all": None, "dives": 0}
+            "strong_branching_lps": 0, "fixed_arcs": 0, "serve_all": None, "dives": 0,
+            "dropped_columns": 0}
 
 
 @dataclass(frozen=True)
@@ -521,6 +522,7 @@ class BranchAndPrice:
         if node.basis is not None:
             self.master.start_from(node.basis)
             node.basis = None  # (only the first LP starts there; the memory goes)
+        self.stats["dropped_columns"] += master.shrink()
         restrictions = self.restrictions(node)
         self.node_bound = bound = node.bound
         center: Duals | None = None  # the prices of the best Lagrangian bound so far
@@ -542,6 +544,10 @@ class BranchAndPrice:
             if lp is None:
                 return None
             rmp = lp.duals
+            if heuristic and master.enter_improving(
+                    rmp, self.settings.columns_per_class * len(self.problem.pricers),
+                    PRICING_EPS):
+                continue  # the pool had improving columns: cheaper than any pricing
             points = [rmp]  # the second after a mispricing
             if center is not None and smoothing:
                 points.insert(0, center.toward(rmp, smoothing))

@@ -197,6 +197,62 @@ def test_master_restarts_from_a_saved_basis_and_estimates_within_an_iteration_ca
     assert not master.start_from(basis)
 
 
+def test_master_shrinks_its_lp_and_takes_columns_back_from_the_pool(monkeypatch) -> None:
+    # The LP drops columns no recent optimum used and keeps its basis; a child LP over the
+    # columns left, with pool columns brought back while any improves it, reaches the value
+    # of the same LP over every column (a fresh master holding them all, cuts included).
+    from etop.models import master as master_module
+    from etop.models.master import RouteMaster
+    monkeypatch.setattr(master_module, "LP_COLUMNS_MAX", 100)
+    monkeypatch.setattr(master_module, "COLUMN_AGE", 1)
+    rng = np.random.default_rng(8)
+    n = 30
+    rewards = rng.integers(1, 20, n).astype(np.float64)
+    routes = [(int(rng.integers(2)),
+               tuple(int(t) for t in rng.choice(np.arange(1, n + 1), int(rng.integers(2, 7)),
+                                                replace=False)))
+              for _ in range(800)]
+    routes = list(dict.fromkeys(routes))
+    cuts = [((1, 2, 3), frozenset(range(1, n + 1))), ((4, 5, 6), frozenset({4, 5, 6, 7}))]
+    master = RouteMaster(rewards, [2, 1])
+    for cls, route in routes:
+        master.add(cls, route)
+    master.add_cut(*cuts[0])
+    for _ in range(3):
+        optimum = master.solve().value
+    basis = master.basis()
+    dropped = master.shrink()
+    assert dropped > 0 and master.lp_size == len(routes) - dropped
+    assert len(master.columns) == len(routes)  # the pool keeps them all
+    lp = master.solve()
+    assert lp.value == pytest.approx(optimum)
+    assert master.model.getInfo().simplex_iteration_count == 0  # the basis stayed
+    assert lp.z.size == len(routes) and not lp.z[master._position[:len(routes)] < 0].any()
+    assert master.start_from(basis)  # its basic columns all stayed
+    master.add_cut(*cuts[1])  # pool columns get this cut's coefficients too
+    served = np.zeros(n)
+    served[[0, 7, 11]] = 1.0  # a child node
+    master.set_rows(served, np.zeros(2), np.array([2.0, 1.0]))
+    came_back = 0
+    while True:
+        lp = master.solve()
+        entered = master.enter_improving(lp.duals, 5, 1e-9)
+        if not entered:
+            break
+        came_back += entered
+    assert came_back > 0
+    full = RouteMaster(rewards, [2, 1])
+    for cls, route in routes:
+        full.add(cls, route)
+    for cut in cuts:
+        full.add_cut(*cut)
+    full.set_rows(served, np.zeros(2), np.array([2.0, 1.0]))
+    assert lp.value == pytest.approx(full.solve().value, abs=1e-6)
+    outside = next(p for p in range(len(routes)) if master._position[p] < 0)
+    assert master.add(*master.columns[outside])  # back from the pool
+    assert not master.add(*master.columns[outside])  # the LP holds it now
+
+
 def _search(instance: Instance):
     """A branch-and-price search of ``instance`` without cuts and its root node."""
     from etop.models.branch_price import BranchAndPrice, Clock, Incumbent, Problem, Settings
