@@ -14,8 +14,9 @@ Every route ever added stays in the pool (:attr:`RouteMaster.columns`, indexed f
 the HiGHS LP holds only the pool's active part. A dual simplex iteration prices every LP
 column, so on long routes (Chao's sets 4-7: 5 000-11 000 columns of 20-50 targets) an
 iteration took 0.2-0.3 ms and the LP about half of a tree's time. :meth:`RouteMaster.shrink`
-drops the columns no recent LP used; pricing brings one back (:meth:`RouteMaster.add`) when it
-improves an LP again.
+drops the columns no recent LP used; :meth:`RouteMaster.enter_improving` (a scan of the pool)
+and :meth:`RouteMaster.add` (a route pricing found again) bring one back when it improves an
+LP again.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ INITIAL_COLUMNS = 1024
 #: :meth:`RouteMaster.shrink` acts once the LP holds more route columns than this ...
 LP_COLUMNS_MAX = 1000
 #: ... and drops those that were neither positive nor of zero reduced profit in any of the
-#: last this many LP optima (nor are basic now).
+#: last this many LP optima, nor entered the LP since, nor are basic now.
 COLUMN_AGE = 20
 #: A reduced profit at most this far from zero counts as zero (the column may enter).
 USED_REDUCED_PROFIT = 1e-6
@@ -216,9 +217,9 @@ class RouteMaster:
         self._rows_version = 0  # grows whenever a cut row comes or goes
 
     def add(self, cls: int, route: Sequence[int]) -> bool:
-        """Add a route of class ``cls`` to the pool and the LP, enabled; True if it is new or
-        came back from the pool (see :meth:`shrink`), False if the LP holds it already or
-        it is empty."""
+        """Add a route of class ``cls`` to the pool and the LP; True if it is new (enabled)
+        or came back from the pool (see :meth:`shrink`; enabled as the node's
+        :meth:`set_columns` decided), False if the LP holds it already or it is empty."""
         route = tuple(int(t) for t in route)
         key = (cls, route)
         if not route:
@@ -227,7 +228,9 @@ class RouteMaster:
         if p is not None:
             if self._position[p] >= 0:
                 return False
-            self._enabled[p] = not self.retired[p]
+            # (the node's decision stands: a plan's route may come back at a node that
+            # forbids it, and must not enter its LP enabled)
+            self._enabled[p] &= not self.retired[p]
             self._enter(p)
             return True
         p = self._index[key] = len(self.columns)
@@ -303,11 +306,13 @@ class RouteMaster:
         return int(leave.sum())
 
     def enter_improving(self, duals: Duals, limit: int, eps: float) -> int:
-        """Bring back into the LP the pool columns, enabled at the node, whose reduced
-        profit at ``duals`` exceeds ``eps``: the ``limit`` best of them. Returns how many
-        came back."""
+        """Bring back into the LP the pool columns, enabled at the node and of a class it
+        allows routes, whose reduced profit at ``duals`` exceeds ``eps``: the ``limit`` best
+        of them. Returns how many came back."""
         count = len(self.columns)
-        outside = (self._position[:count] < 0) & self._enabled[:count]
+        # (a class whose row the node fixes at 0 routes takes none, whatever its price)
+        open_class = self._row_upper[self.n + self._class[:count]] >= 0.5
+        outside = (self._position[:count] < 0) & self._enabled[:count] & open_class
         if not outside.any():
             return 0
         value = np.concatenate([[0.0], self.rewards - duals.pi])
@@ -419,8 +424,9 @@ class RouteMaster:
 
     def start_from(self, basis: Basis) -> bool:
         """Make ``basis`` (from :meth:`basis`) the next solve's starting point, the columns
-        added since nonbasic at their lower bound; False (not applied; HiGHS may have
-        started to factorise it) when a cut row came or went since, or HiGHS refused it. A
+        that entered the LP since nonbasic at their lower bound; False (not applied; HiGHS
+        may have started to factorise it) when a cut row came or went since, a column basic
+        in it has left the LP (:meth:`shrink`), or HiGHS refused it. A
         child node's first LP from its parent's optimal basis took 239 dual simplex
         iterations on average on Chao's p5.2.v, from the basis of whichever node came before
         it 370; a child LP of strong branching, capped, 58 instead of 339."""

@@ -248,9 +248,19 @@ def test_master_shrinks_its_lp_and_takes_columns_back_from_the_pool(monkeypatch)
         full.add_cut(*cut)
     full.set_rows(served, np.zeros(2), np.array([2.0, 1.0]))
     assert lp.value == pytest.approx(full.solve().value, abs=1e-6)
-    outside = next(p for p in range(len(routes)) if master._position[p] < 0)
-    assert master.add(*master.columns[outside])  # back from the pool
-    assert not master.add(*master.columns[outside])  # the LP holds it now
+    outside = [p for p in range(len(routes)) if master._position[p] < 0]
+    assert master.add(*master.columns[outside[0]])  # back from the pool
+    assert not master.add(*master.columns[outside[0]])  # the LP holds it now
+    enabled = np.ones(len(routes), dtype=np.bool_)
+    enabled[outside[1]] = False  # a node that forbids it: it comes back disabled
+    master.set_columns(enabled)
+    assert master.add(*master.columns[outside[1]])
+    upper = master.model.getLp().col_upper_
+    assert upper[master._artificials + master._position[outside[1]]] == 0.0
+    master.set_rows(np.zeros(n), np.zeros(2), np.array([0.0, 1.0]))  # class 0: no route
+    while master.enter_improving(master.solve().duals, 5, 1e-9):
+        pass
+    assert all(master._position[p] < 0 for p in outside[2:] if master.columns[p][0] == 0)
 
 
 def _search(instance: Instance):
