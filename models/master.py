@@ -32,11 +32,13 @@ from etop.packing import INF, Column, packing_model
 
 #: Columns the visit matrix and the arc lists have room for at first (they double when full).
 INITIAL_COLUMNS = 1024
-#: :meth:`RouteMaster.shrink` acts once the LP holds more route columns than this ...
-LP_COLUMNS_MAX = 1000
+#: :meth:`RouteMaster.shrink` acts once the LP holds more route columns than this (with 1000
+#: and an age of 20, Chao's set 7 trees, whose pricing is the cost, had fewer nodes: the LP's
+#: missing columns come back through pricing, and strong branching sees fewer) ...
+LP_COLUMNS_MAX = 5000
 #: ... and drops those that were neither positive nor of zero reduced profit in any of the
 #: last this many LP optima, nor entered the LP since, nor are basic now.
-COLUMN_AGE = 20
+COLUMN_AGE = 50
 #: A reduced profit at most this far from zero counts as zero (the column may enter).
 USED_REDUCED_PROFIT = 1e-6
 
