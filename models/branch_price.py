@@ -240,8 +240,7 @@ def search_stats() -> dict:
     return {"cg_iterations": 0, "nodes": 0, "cuts": 0, "enumerated_routes": 0,
             "root_bound": None, "max_depth": 0, "mispricings": 0, "ng_growth_rounds": 0,
             "branch_class": 0, "branch_target": 0, "branch_target_class": 0, "branch_arc": 0,
-            "strong_branching_lps": 0, "fixed_arcs": 0, "serve_all": None, "dives": 0,
-            "dropped_columns": 0}
+            "strong_branching_lps": 0, "fixed_arcs": 0, "serve_all": None, "dives": 0}
 
 
 @dataclass(frozen=True)
@@ -522,7 +521,6 @@ class BranchAndPrice:
         if node.basis is not None:
             self.master.start_from(node.basis)
             node.basis = None  # (only the first LP starts there; the memory goes)
-        self.stats["dropped_columns"] += master.shrink()
         restrictions = self.restrictions(node)
         self.node_bound = bound = node.bound
         center: Duals | None = None  # the prices of the best Lagrangian bound so far
@@ -544,10 +542,6 @@ class BranchAndPrice:
             if lp is None:
                 return None
             rmp = lp.duals
-            if heuristic and master.enter_improving(
-                    rmp, self.settings.columns_per_class * len(self.problem.pricers),
-                    PRICING_EPS):
-                continue  # the pool had improving columns: cheaper than any pricing
             points = [rmp]  # the second after a mispricing
             if center is not None and smoothing:
                 points.insert(0, center.toward(rmp, smoothing))
@@ -562,10 +556,9 @@ class BranchAndPrice:
                                                               EXACT_CALL_SHARE * left)
                 priced = self.price(node, restrictions, point, heuristic, deadline,
                                     call_deadline)
-                # Routes new to the LP (new ones, or back from the pool) that improve it. One
-                # the LP holds cannot: the LP is optimal over the node's enabled columns, and
-                # pricing obeys the node and the grown neighbourhoods, so it never returns a
-                # disabled or retired column.
+                # New routes that improve the LP. A known one cannot: the LP is optimal over
+                # the node's enabled columns, and pricing obeys the node and the grown
+                # neighbourhoods, so it never returns a disabled or retired column.
                 improving = self.add_improving(priced.routes, rmp)
                 if priced.bounded and not heuristic:
                     lagrangian = master.lagrangian_bound(point, priced.gains)
@@ -944,10 +937,10 @@ class BranchAndPrice:
                          basis: Basis) -> list[Node]:
         """The split whose children's LPs fall most, by the product of the two falls, each
         counted up to what prunes the child (the first split when there is one, or when
-        the clock or HiGHS stops the choice). A child's LP is estimated over the LP's
-        columns (not the pool's), without pricing, in a capped number of simplex iterations
-        from the parent's ``basis`` (:meth:`restricted_lp_value`): an estimate for the
-        choice only, never a bound."""
+        the clock or HiGHS stops the choice). A child's LP is estimated over the columns at
+        hand, without pricing, in a capped number of simplex iterations from the parent's
+        ``basis`` (:meth:`restricted_lp_value`): an estimate for the choice only, never a
+        bound."""
         if len(splits) == 1:
             return splits[0]
         enough = max(parent_value - self.cutoff(), 0.0) + BOUND_EPS
@@ -965,13 +958,13 @@ class BranchAndPrice:
         return best
 
     def restricted_lp_value(self, node: Node, basis: Basis) -> float | None:
-        """An estimate of the master LP's value at ``node`` over the LP's columns (the
-        pool's others stay out): at most :data:`STRONG_BRANCHING_ITERATIONS` simplex
-        iterations from the parent's ``basis``, artificials' penalties counted (a node the
-        columns cannot serve scores as pruned once the penalty shows within the cap);
-        neither an upper nor a lower bound in general. None when the clock stopped it or
-        HiGHS found no value. Leaves the master set to ``node`` (every node's column
-        generation sets its own rows and columns first)."""
+        """An estimate of the master LP's value at ``node`` over the columns generated so
+        far: at most :data:`STRONG_BRANCHING_ITERATIONS` simplex iterations from the
+        parent's ``basis``, artificials' penalties counted (a node the columns cannot
+        serve scores as pruned once the penalty shows within the cap); neither an upper nor
+        a lower bound in general. None when the clock stopped it or HiGHS found no value.
+        Leaves the master set to ``node`` (every node's column generation sets its own rows
+        and columns first)."""
         if self.clock.expired():
             return None
         self.set_master_to(node)
