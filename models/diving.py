@@ -89,8 +89,7 @@ def dive(search: DiveSearch, root: Node, lp: LPSolution, deadline: float) -> lis
         mine = [route for cls, route in pool if cls == last]
         if not mine:
             return committed
-        rewards = [master.route_reward(route) for route in mine]
-        return [*committed, (last, mine[int(np.argmax(rewards))])]
+        return [*committed, (last, max(mine, key=master.route_reward))]
     seconds = None
     if math.isfinite(deadline):
         seconds = max(0.01, min(DIVE_PACKING_SECONDS, deadline - time.perf_counter()))
