@@ -30,6 +30,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from etop.child import usable_cores
 from etop.errors import EtopError
 from etop.instance import Instance
 from etop.io import instance_from_dict, instance_to_dict
@@ -298,9 +299,9 @@ def run_batch(instances: Iterable[Instance], methods: Sequence[str],
     See :func:`plan_tasks` for ``seeds``, ``time_limit`` (seconds) and ``params``. ``out`` is a
     folder (results go to ``out/results.jsonl``) or a ``.jsonl`` path; runs already recorded
     there are skipped and returned as recorded. Without ``executor`` a process pool of ``jobs``
-    workers (default: the number of cores) runs the tasks. ``progress`` draws a tqdm bar on
-    stderr. A run that raises is recorded with status ``error``; a failure of the executor
-    itself raises EtopError, and rerunning the batch resumes it.
+    workers (default: :func:`etop.child.usable_cores`) runs the tasks. ``progress`` draws a
+    tqdm bar on stderr. A run that raises is recorded with status ``error``; a failure of the
+    executor itself raises EtopError, and rerunning the batch resumes it.
     """
     tasks = plan_tasks(instances, methods, seeds, time_limit=time_limit, params=params)
     if jobs is not None and jobs < 1:
@@ -314,7 +315,7 @@ def run_batch(instances: Iterable[Instance], methods: Sequence[str],
             own = executor is None
             if own:
                 executor = ProcessPoolExecutor(
-                    max_workers=min(jobs or os.cpu_count() or 1, len(pending)),
+                    max_workers=min(jobs or usable_cores(), len(pending)),
                     initializer=_init_worker)
             futures = {executor.submit(run_task, task): task for task in pending}
             stopped = False

@@ -15,6 +15,7 @@ should have been killed, so that a killed batch worker leaves nothing running.
 from __future__ import annotations
 
 import importlib
+import math
 import os
 import pickle
 import subprocess
@@ -33,18 +34,59 @@ EXPIRED = 3
 #: that wakes for a moment is not a busy core), and the seconds between two.
 RUN_QUEUE_LOOKS = 5
 RUN_QUEUE_PAUSE = 0.002
+#: Where Linux states a CPU quota: cgroup v2's ``cpu.max`` ("quota period" or "max
+#: period") and cgroup v1's pair of files, in microseconds.
+CGROUP_V2_CPU_MAX = Path("/sys/fs/cgroup/cpu.max")
+CGROUP_V1_QUOTA = Path("/sys/fs/cgroup/cpu/cpu.cfs_quota_us")
+CGROUP_V1_PERIOD = Path("/sys/fs/cgroup/cpu/cpu.cfs_period_us")
+
+
+def cpu_quota() -> float | None:
+    """The cores a CPU quota allows this process (a container's ``--cpus``; cgroup v2, else
+    v1), possibly fractional; None when there is no quota or it cannot be read."""
+    try:
+        quota, period = CGROUP_V2_CPU_MAX.read_text().split()[:2]
+    except (OSError, ValueError):
+        try:
+            quota = CGROUP_V1_QUOTA.read_text().strip()
+            period = CGROUP_V1_PERIOD.read_text().strip()
+        except OSError:
+            return None
+    try:
+        quota_us, period_us = float(quota), float(period)
+    except ValueError:  # "max": no quota
+        return None
+    return quota_us / period_us if quota_us > 0 and period_us > 0 else None
+
+
+def usable_cores() -> int:
+    """Cores this process can keep busy at once: those of its affinity mask (all of
+    ``os.cpu_count()`` where there is none), at most its CPU quota rounded up; at least 1.
+    (``os.cpu_count()`` alone counts the host's cores: in a container limited to 2 CPUs on a
+    64-core host, 64 workers would share 2 cores and every time limit would be measured on
+    a fraction of one.)"""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    quota = cpu_quota()
+    if quota is not None:
+        cores = min(cores, math.ceil(quota - 1e-9))
+    return max(1, cores)
 
 
 def idle_cores() -> int:
     """Cores this process may run on that no runnable thread, this one included, occupies
-    now: Linux's run queue (``/proc/loadavg``) against the cores of this process's affinity
-    mask. 0 where either cannot be read (macOS, Windows), so a caller that would start a
-    child only for an idle core stays in its own process. (In ``etop benchmark --jobs 2``
-    on two cores the answer is 0: a child would slow both runs.) A snapshot: the run queue
-    is the host's, so a CPU quota below the affinity mask (a container's ``--cpus``) is not
-    seen, and two processes that look at the same moment may both see the same idle core."""
+    now: Linux's run queue (``/proc/loadavg``) against :func:`usable_cores` (its affinity
+    mask and CPU quota). 0 where the run queue or the mask cannot be read (macOS, Windows),
+    so a caller that would start a child only for an idle core stays in its own process.
+    (In ``etop benchmark --jobs 2`` on two cores the answer is 0: a child would slow both
+    runs.) A snapshot: the run queue is the host's (where a quota binds, other containers'
+    threads count as busy cores: the answer errs towards 0), and two processes that look at
+    the same moment may both see the same idle core."""
     try:
-        cores = len(os.sched_getaffinity(0))
+        os.sched_getaffinity(0)
+        cores = usable_cores()
         runnable = []
         for look in range(RUN_QUEUE_LOOKS):
             if look:

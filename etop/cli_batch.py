@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from etop.batch import dask_executor, read_results, result_key, results_path, run_batch
+from etop.child import usable_cores
 from etop.errors import EtopError
 from etop.instance import Instance
 from etop.io import load_instance
@@ -231,8 +232,9 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"
     (out / "benchmark.md").write_text(
         "# Benchmark run\n\n"
-        f"Command: `etop {argv}`; {_source_version()}; jobs {args.jobs or os.cpu_count()}; "
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Command: `etop {argv}`; {_source_version()}; jobs {args.jobs or usable_cores()}; "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores "
+        f"({usable_cores()} usable), "
         f"Python {platform.python_version()}.\n\n"
         f"Started {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(started))}; wall time "
         f"of this invocation {wall / 60:.1f} min (runs already recorded are not rerun; the "
@@ -319,7 +321,9 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _execution_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--jobs", "-j", type=int, help="local worker processes (default: cores)")
+    p.add_argument("--jobs", "-j", type=int,
+                   help="local worker processes (default: the cores this process may use, "
+                   "by its affinity mask and CPU quota)")
     p.add_argument("--dask", metavar="ADDRESS",
                    help="run on a Dask scheduler, e.g. tcp://host:8786 (needs etop[dask])")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")

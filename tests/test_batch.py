@@ -84,6 +84,25 @@ def test_a_batch_killed_mid_run_resumes_with_every_run_exactly_once(tmp_path):
     _check_plans(read_results(path), tiny_instances(3))
 
 
+def test_the_default_pool_has_one_worker_per_usable_core(tmp_path, monkeypatch):
+    import etop.batch
+
+    workers = []
+
+    class RecordingPool(ThreadPoolExecutor):
+        def __init__(self, max_workers, initializer=None):
+            workers.append(max_workers)
+            super().__init__(max_workers)
+
+    monkeypatch.setattr(etop.batch, "ProcessPoolExecutor", RecordingPool)
+    monkeypatch.setattr(etop.batch, "usable_cores", lambda: 3)  # e.g. a quota of 3 CPUs
+    results = etop.run_batch(tiny_instances(5), ["greedy"], seeds=2, out=tmp_path,
+                             progress=False)
+    assert workers == [3]
+    assert len(results) == 5  # (greedy is deterministic: one run per instance)
+    _check_plans(results, tiny_instances(5))
+
+
 def test_a_run_that_raises_is_recorded_as_error_and_the_batch_goes_on(tmp_path):
     instances = tiny_instances(2)
     with ThreadPoolExecutor(2) as pool:
