@@ -294,11 +294,13 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                                  None if time_limit is None else clock.remaining())
 
     search = BranchAndPrice(problem, incumbent, clock, settings, polish, serve_all)
-    outcome, tree_bound = search.run(reachable_reward)
+    # The root starts from the covering bound: no node promises more, and where it is below
+    # the reachable reward no search for a plan serving every target is started in vain.
+    outcome, tree_bound = search.run(covering)
     stats.update(search.stats)
     stats["columns"] = len(search.master.columns)
-    bound = min(covering, tree_bound)
-    if tree_bound > covering:  # (the tree's bound is at most the reachable reward)
+    bound = tree_bound
+    if covering < reachable_reward and tree_bound >= covering:
         stats["bound_source"] = "covering"
     elif stats["root_bound"] is not None or search.root_converged:
         # (a root LP proven before its ng growth or cuts stopped still bounds the instance)

@@ -64,15 +64,30 @@ def test_a_budget_that_service_times_cancel_to_zero_still_holds_a_plan() -> None
     assert covering_bound(instance).bound == instance.reachable_reward == 4.0
 
 
-def test_exact_reports_the_covering_bound_where_column_generation_cannot_converge() -> None:
+def test_exact_reports_the_covering_bound_where_column_generation_cannot_converge(
+        monkeypatch) -> None:
     # Chao's p4.2.r (2 UAVs, 98 targets, routes of about 50): in 5 s column generation gives
-    # no bound below the total 1306, the covering test does (1305).
+    # no bound below the total 1306, the covering test does (1305), and the tree starts
+    # from it (so no search for a plan serving every target can start).
+    from etop.models.branch_price import BranchAndPrice
+
+    started_from = []
+    run = BranchAndPrice.run
+
+    def spy(search, upper_bound):
+        started_from.append(upper_bound)
+        return run(search, upper_bound)
+
+    monkeypatch.setattr(BranchAndPrice, "run", spy)
     instance = chao.load("p4.2.r")
     etop.solve(etop.suite_instance("small-00"), "exact")  # compiled before the clock
+    started_from.clear()
     result = etop.solve(instance, "exact", time_limit=5)
     assert evaluate(instance, result.plan).feasible
     assert result.bound <= instance.reachable_reward - 1
     assert result.bound >= chao.best_known("p4.2.r")
+    assert started_from == [instance.reachable_reward - 1]
+    assert result.stats["bound_source"] == "covering" and result.stats["serve_all"] is None
 
 
 @pytest.mark.parametrize("end_point", [False, True])
