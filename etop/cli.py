@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from etop import cli_batch
+from etop.cli_batch import nonempty
 from etop.cli_process import EXIT_TERMINATED, Terminated, command_process
 from etop.errors import EtopError
 from etop.evaluate import Evaluation, evaluate
@@ -241,47 +242,48 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map-size", type=float, help="override the map size M")
     p.add_argument("--tmax", type=float, help="override T_max (default M/15)")
     p.add_argument("--name", help="instance name (default <scale>-seed<seed>)")
-    p.add_argument("-o", "--output", help="instance JSON file (default: print)")
+    p.add_argument("-o", "--output", type=nonempty, help="instance JSON file (default: print)")
     p.set_defaults(run=cmd_generate)
 
     p = sub.add_parser("suite", help="write a named suite's instances to a folder")
     p.add_argument("name", choices=sorted(SUITES))
-    p.add_argument("-o", "--output", required=True, help="folder")
+    p.add_argument("-o", "--output", required=True, type=nonempty, help="folder")
     p.set_defaults(run=cmd_suite)
 
     p = sub.add_parser("show", help="summarise an instance")
-    p.add_argument("instance", help="instance file (etop JSON or Chao .txt) or a name such as "
-                   "small-03 or p4.2.a")
+    p.add_argument("instance", type=nonempty, help="instance file (etop JSON or Chao .txt) "
+                   "or a name such as small-03 or p4.2.a")
     p.set_defaults(run=cmd_show)
 
     p = sub.add_parser("evaluate", help="score a plan; exit 0 feasible, 1 infeasible, 2 bad input")
-    p.add_argument("instance")
-    p.add_argument("plan", help="plan JSON file")
+    p.add_argument("instance", type=nonempty)
+    p.add_argument("plan", type=nonempty, help="plan JSON file")
     p.add_argument("--json", action="store_true", help="print the evaluation as JSON")
     p.set_defaults(run=cmd_evaluate)
 
     p = sub.add_parser("solve", help="run one method on one instance")
-    p.add_argument("instance")
+    p.add_argument("instance", type=nonempty)
     p.add_argument("--method", "-m", required=True, help="solver name (see 'etop solvers')")
     p.add_argument("--time-limit", type=float, help="seconds")
     p.add_argument("--seed", type=int)
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="solver parameter, repeatable")
-    p.add_argument("--warm-start", metavar="PLAN", help="plan JSON handed to the solver")
-    p.add_argument("-o", "--output", help="write the plan JSON here")
+    p.add_argument("--warm-start", metavar="PLAN", type=nonempty,
+                   help="plan JSON handed to the solver")
+    p.add_argument("-o", "--output", type=nonempty, help="write the plan JSON here")
     p.add_argument("--json", action="store_true", help="print the Result JSON")
     p.set_defaults(run=cmd_solve)
 
     p = sub.add_parser("bound", help="the best upper bound etop can compute, with its source")
-    p.add_argument("instance")
+    p.add_argument("instance", type=nonempty)
     p.add_argument("--time-limit", type=float, default=60.0, help="seconds (default 60)")
     p.add_argument("--method", default="exact", help="bounding solver (default exact)")
     p.set_defaults(run=cmd_bound)
 
     p = sub.add_parser("plot", help="draw an instance and a plan (the paper's Fig. 1)")
-    p.add_argument("instance")
-    p.add_argument("plan", nargs="?")
-    p.add_argument("-o", "--output", required=True, help="PNG file")
+    p.add_argument("instance", type=nonempty)
+    p.add_argument("plan", nargs="?", type=nonempty)
+    p.add_argument("-o", "--output", required=True, type=nonempty, help="PNG file")
     p.set_defaults(run=cmd_plot)
 
     p = sub.add_parser("solvers", help="list the available methods and their parameters")

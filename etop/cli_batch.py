@@ -72,6 +72,14 @@ BENCHMARK = Benchmark(
 
 
 # ---- argument helpers ----------------------------------------------------------------------
+def nonempty(text: str) -> str:
+    """An argparse type for a file, folder or name: the empty string is refused (a path
+    "" would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("empty (give a file, folder or name)")
+    return text
+
+
 def _names(text: str) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
@@ -170,6 +178,9 @@ def _write_report(report: Report, out: Path, plots: bool,
 # ---- commands ------------------------------------------------------------------------------
 def cmd_batch(args: argparse.Namespace) -> int:
     """Exit status 1 when a run ended in ``error`` (every run stays recorded)."""
+    if args.suite is not None and not _names(args.suite):
+        raise EtopError(f"--suite {args.suite!r} names no suite (a comma list such as "
+                        "small,medium)")
     instances = load_instances(_names(args.suite or ""), args.instances)
     methods = _names(args.methods)
     before = _recorded_keys(args.out)
@@ -283,7 +294,7 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("batch", help="run every (instance, method, seed) once; resumable")
     p.add_argument("--suite", help=f"comma list of suites ({', '.join(SUITES)}; chao-N is set N "
                    "of the Chao TOP benchmark)")
-    p.add_argument("--instances", nargs="+", default=[], metavar="PATH",
+    p.add_argument("--instances", nargs="+", default=[], metavar="PATH", type=nonempty,
                    help="instance folders (every .json/.txt), files or names like small-03 "
                    "or p4.2.a")
     p.add_argument("--methods", "-m", required=True, help="comma list of solver names")
@@ -295,21 +306,23 @@ def add_commands(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--param", action="append", default=[], metavar="METHOD.KEY=VALUE",
                    help="solver parameter, repeatable")
     _execution_arguments(p)
-    p.add_argument("--out", "-o", default="runs",
+    p.add_argument("--out", "-o", default="runs", type=nonempty,
                    help="folder for results.jsonl, or a .jsonl path (default runs)")
     p.set_defaults(run=cmd_batch)
 
     p = subparsers.add_parser("report", help="gap tables (Markdown, CSV) and plots of results")
-    p.add_argument("results", nargs="+", help="results .jsonl files or folders")
-    p.add_argument("-o", "--output", default="report", help="folder (default report)")
-    p.add_argument("--instances", nargs="+", default=[], metavar="PATH",
+    p.add_argument("results", nargs="+", type=nonempty, help="results .jsonl files or folders")
+    p.add_argument("-o", "--output", default="report", type=nonempty,
+                   help="folder (default report)")
+    p.add_argument("--instances", nargs="+", default=[], metavar="PATH", type=nonempty,
                    help="instance files/folders of non-suite runs (route maps, bounds)")
     p.add_argument("--no-plots", action="store_true", help="tables only")
     p.set_defaults(run=cmd_report)
 
     p = subparsers.add_parser("benchmark", help="rerun the committed benchmark into a folder")
-    p.add_argument("--out", "-o", help=f"folder (default {BENCHMARK_FOLDER}; a smoke run "
-                   "with --seeds, --methods or --limit-instances needs its own)")
+    p.add_argument("--out", "-o", type=nonempty,
+                   help=f"folder (default {BENCHMARK_FOLDER}; a smoke run with --seeds, "
+                   "--methods or --limit-instances needs its own)")
     p.add_argument("--seeds", help="override every suite's seed count (e.g. 1 for a smoke run)")
     p.add_argument("--methods", "-m", help="comma list: a subset of the benchmark's methods "
                    "(or others, without time limits) for smoke runs")

@@ -99,8 +99,9 @@ def evaluate(instance: Instance, plan: PlanLike) -> Evaluation:
             target = int(target)
             if target in seen:
                 violations.append(Violation(
-                    "duplicate_target", f"target {target} is served twice (UAV {seen[target]} "
-                    f"and UAV {k})", uav=k, target=target))
+                    "duplicate_target", f"target {target} is served twice ("
+                    + (f"by UAV {k}" if seen[target] == k else f"UAV {seen[target]} and UAV {k}")
+                    + ")", uav=k, target=target))
                 continue
             seen[target] = k
             valid.append(target)

@@ -89,8 +89,11 @@ def resolve_instance(text: str) -> Instance:
 
     Raises EtopError naming the accepted forms when ``text`` is none of them.
     """
-    if Path(text).exists():
+    path = Path(text)
+    if path.exists():
         return load_instance(text)
+    if path.suffix in (".json", ".txt") or len(path.parts) > 1:
+        raise EtopError(f"{text}: no such file")  # (a path, not a name)
     try:
         return suite_instance(text)
     except EtopError as exc:

@@ -217,7 +217,8 @@ def solve_ortools(instance: Instance, *, seed: int | None = None,
 
 SOLVER = Solver(
     "ortools", solve_ortools, deterministic=False,
-    description="OR-Tools routing (prize-collecting VRP) with guided local search",
+    description="OR-Tools routing (prize-collecting VRP) with guided local search (1 s "
+                "without a time limit)",
     params={
         "first_solution": Param(str, choices=FIRST_SOLUTION,
                                 help="OR-Tools first-solution strategy"),

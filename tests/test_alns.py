@@ -3,6 +3,7 @@ reproduction, time limits, pluggable parts, and the PyVRP peer it is measured ag
 
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
@@ -359,12 +360,12 @@ def test_the_scale_study_suites_follow_the_paper_rule():
 
 @pytest.mark.parametrize(("routes", "message"), [
     ([[99]], "unknown target 99"),
-    ([[1, 1]], "target 1 is served twice"),
+    ([[1, 1]], "target 1 is served twice (by UAV 0)"),
 ])
 def test_an_invalid_warm_start_is_a_one_line_error(routes, message):
     instance = etop.suite_instance("small-00")
     plan = routes + [[] for _ in range(instance.num_uavs - 1)]
-    with pytest.raises(etop.EtopError, match=f"warm_start: .*{message}"):
+    with pytest.raises(etop.EtopError, match=f"warm_start: .*{re.escape(message)}"):
         etop.solve(instance, "best", iterations=1, warm_start=plan)
 
 

@@ -178,6 +178,12 @@ def test_a_seed_for_a_deterministic_method_gets_a_note():
     (["plot", "small-00", "-o", "fig.txt"], "written as an image"),
     (["batch", "--suite", "small", "--methods", "greedy", "--seeds=-1,2"], "seed must be"),
     (["benchmark", "--limit-instances", "0"], "--limit-instances is 0"),
+    # an empty path would be the current folder: read all of it, or write into it
+    (["solve", "", "--method", "greedy"], "argument instance: empty"),
+    (["report", ""], "argument results: empty"),
+    (["batch", "--suite", "small", "--methods", "greedy", "--out", ""], "--out/-o: empty"),
+    (["batch", "--suite", " , ", "--methods", "greedy"], "--suite ' , ' names no suite"),
+    (["show", "small-03.json"], "small-03.json: no such file"),
 ])
 def test_bad_options_give_one_line_and_exit_2(args, words):
     result = run(*args)
