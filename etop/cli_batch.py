@@ -178,10 +178,11 @@ def _write_report(report: Report, out: Path, plots: bool,
 # ---- commands ------------------------------------------------------------------------------
 def cmd_batch(args: argparse.Namespace) -> int:
     """Exit status 1 when a run ended in ``error`` (every run stays recorded)."""
-    if args.suite is not None and not _names(args.suite):
+    suites = _names(args.suite or "")
+    if args.suite is not None and not suites:
         raise EtopError(f"--suite {args.suite!r} names no suite (a comma list such as "
                         "small,medium)")
-    instances = load_instances(_names(args.suite or ""), args.instances)
+    instances = load_instances(suites, args.instances)
     methods = _names(args.methods)
     before = _recorded_keys(args.out)
     start = time.perf_counter()
@@ -241,11 +242,12 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     _write_report(report, out, not args.no_plots)
     limit_text = ", ".join(f"{m} {limits[m]} s" if limits[m] else f"{m} none" for m in methods)
     argv = " ".join(sys.argv[1:]) if sys.argv[1:2] == ["benchmark"] else "benchmark"
+    usable = usable_cores()
     (out / "benchmark.md").write_text(
         "# Benchmark run\n\n"
-        f"Command: `etop {argv}`; {_source_version()}; jobs {args.jobs or usable_cores()}; "
+        f"Command: `etop {argv}`; {_source_version()}; jobs {args.jobs or usable}; "
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores "
-        f"({usable_cores()} usable), "
+        f"({usable} usable), "
         f"Python {platform.python_version()}.\n\n"
         f"Started {time.strftime('%Y-%m-%d %H:%M:%S', time.localtime(started))}; wall time "
         f"of this invocation {wall / 60:.1f} min (runs already recorded are not rerun; the "

@@ -98,10 +98,10 @@ def evaluate(instance: Instance, plan: PlanLike) -> Evaluation:
                 continue
             target = int(target)
             if target in seen:
+                by = f"by UAV {k}" if seen[target] == k else f"UAV {seen[target]} and UAV {k}"
                 violations.append(Violation(
-                    "duplicate_target", f"target {target} is served twice ("
-                    + (f"by UAV {k}" if seen[target] == k else f"UAV {seen[target]} and UAV {k}")
-                    + ")", uav=k, target=target))
+                    "duplicate_target", f"target {target} is served twice ({by})", uav=k,
+                    target=target))
                 continue
             seen[target] = k
             valid.append(target)
