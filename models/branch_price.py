@@ -152,9 +152,10 @@ class Clock:
 
 
 class Problem:
-    """The instance seen by speed class: pricers, copies, UAV indices."""
+    """The instance seen by speed class: pricers, copies, UAV indices; ``threads`` as
+    :class:`.pricing.ClassPricer` takes it."""
 
-    def __init__(self, instance: Instance) -> None:
+    def __init__(self, instance: Instance, threads: int = 1) -> None:
         n = instance.n
         self.instance = instance
         self.classes = instance.speed_classes()
@@ -167,7 +168,7 @@ class Problem:
             reachable = np.concatenate([[False], instance.reachable[uavs[0]]])
             self.pricers.append(ClassPricer(travel[: n + 1, : n + 1],
                                             instance.service_with_depot[: n + 1], reachable,
-                                            limit, end_leg))
+                                            limit, end_leg, threads))
         self.rewards = np.asarray(instance.reward, dtype=np.float64)
 
     def columns_of(self, plan: Plan) -> list[Column]:

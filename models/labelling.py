@@ -271,7 +271,8 @@ def arc_upper_bounds(T, service, profit, limit, deadline, prefix_ptr, prefix_key
     return True, bound
 
 
-@numba.njit(cache=True)
+# nogil: the two halves of a bidirectional labelling grow in two threads at once (pricing).
+@numba.njit(cache=True, nogil=True)
 def label_routes(T, T_full, service, profit, allowed, can_end, end_leg, limit, ng, cut_ptr,
                  cut_idx, cut_dual, cut_keep, n_cuts, threshold, mode, max_labels, deadline,
                  extend_limit, table_ptr, table_time, table_best):

@@ -10,6 +10,12 @@ class's dual ``offset`` and the duals of the subset-row cuts it pays (see
 
 from __future__ import annotations
 
+import functools
+import os
+import queue
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +49,54 @@ ORDERS_PER_SET = 4
 TABLE_SLACK = 1e-9
 #: Exact pricing grows routes from both ends to half the time limit and joins the halves.
 BIDIRECTIONAL = True
+
+
+class _SecondThread:
+    """A daemon thread that runs the functions given to :meth:`submit`, one at a time: the
+    backward halves of the labellings. A daemon, so that a process stopped mid-solve (a
+    Ctrl-C) does not wait for the half it is growing, as it would for a
+    ``ThreadPoolExecutor``'s thread."""
+
+    def __init__(self) -> None:
+        self.jobs: queue.SimpleQueue = queue.SimpleQueue()
+        threading.Thread(target=self._serve, name="etop-labelling", daemon=True).start()
+
+    def submit(self, function: Callable[[], tuple]) -> Future:
+        later: Future = Future()
+        self.jobs.put((function, later))
+        return later
+
+    def _serve(self) -> None:
+        while True:
+            function, later = self.jobs.get()
+            try:
+                later.set_result(function())
+            except BaseException as error:  # (the caller's result() raises it)
+                later.set_exception(error)
+
+
+@functools.cache
+def _second_thread() -> _SecondThread:
+    return _SecondThread()
+
+
+# A forked child has no copy of the parent's thread: it makes its own on first use.
+os.register_at_fork(after_in_child=_second_thread.cache_clear)
+
+
+def _halves(forward: Callable[[], tuple], backward: Callable[[], tuple],
+            parallel: bool) -> tuple[tuple, tuple | None]:
+    """The results of the two halves of a labelling, ``backward``'s None unless ``forward``'s
+    is complete (its status first). With ``parallel`` the backward half grows in a second
+    thread meanwhile (the compiled kernel releases the GIL); neither half reads the other's
+    result, so both ways give the same answer."""
+    if not parallel:
+        ahead = forward()
+        return ahead, (backward() if ahead[0] == COMPLETE else None)
+    later = _second_thread().submit(backward)
+    ahead = forward()
+    behind = later.result()
+    return ahead, (behind if ahead[0] == COMPLETE else None)
 
 
 @dataclass(frozen=True)
@@ -149,10 +203,12 @@ class ClassPricer:
     ``travel`` is the pricing's graph: :meth:`fix_arcs` sets the arcs it removes to ``inf``
     (for the rest of the solve); ``travel_full`` keeps every arc, for the completion bounds
     (a target a removed arc no longer reaches directly may still be reached through others).
+    ``threads`` 2 grows the two halves of a bidirectional labelling at once (the same
+    answers as 1, sooner on two free cores).
     """
 
     def __init__(self, travel: np.ndarray, service: np.ndarray, reachable: np.ndarray,
-                 limit: float, end_leg: np.ndarray) -> None:
+                 limit: float, end_leg: np.ndarray, threads: int = 1) -> None:
         # Own writable copies: the instance's arrays are read-only, and numba compiles the
         # labelling once per combination of read-only and writable arguments (the
         # backward pass and arc-restricted nodes pass copies), each taking seconds.
@@ -169,6 +225,7 @@ class ClassPricer:
         # where a target's value alone decides whether pricing may skip it (see _label)
         self.shortcut_safe = np.ones(self.n + 1, dtype=np.bool_)
         self.bidirectional = BIDIRECTIONAL
+        self.parallel = threads > 1
         n = self.n
         self.ng = np.zeros((self.travel.shape[0], bitset_words(n)), dtype=np.uint64)
         self.ng_size = np.zeros(self.travel.shape[0], dtype=np.int64)
@@ -296,20 +353,23 @@ class ClassPricer:
         halves with their cuts); ``NO_TABLE`` for one a limit stopped, and for the prefixes
         of a one-way enumeration."""
         cuts = self.no_cuts
-        directions = [(reverse, self.travel_reversed_full, np.isfinite(travel[0]),
-                       self.travel_full[0])]
-        if self.bidirectional:  # (one-way enumeration has no backward half to bound)
-            directions.append((travel, self.travel_full, restriction.can_end, self.end_leg))
-        tables = [NO_TABLE, NO_TABLE]
-        for side, (graph, graph_full, can_end, end_leg) in enumerate(directions):
-            status, _, _, _, labels = label_routes(
+
+        def table(graph, graph_full, can_end, end_leg):
+            return lambda: label_routes(
                 graph, graph_full, self.service, values, restriction.allowed, can_end,
                 end_leg, self.limit, self.ng, cuts.ptr, cuts.index, cuts.dual, cuts.keep, 0,
                 base, BOUNDS, int(max_labels), float(deadline), np.inf, *NO_TABLE)
-            if status == COMPLETE:
-                tables[side] = completion_table(labels, self.service, values,
-                                                TABLE_SLACK * self.limit)
-        return tables[0], tables[1]
+
+        suffixes = table(reverse, self.travel_reversed_full, np.isfinite(travel[0]),
+                         self.travel_full[0])
+        if self.bidirectional:  # (one-way enumeration has no backward half to bound)
+            prefixes = table(travel, self.travel_full, restriction.can_end, self.end_leg)
+            labelled = _halves(suffixes, prefixes, self.parallel)
+        else:
+            labelled = (suffixes(), None)
+        return tuple(completion_table(side[4], self.service, values, TABLE_SLACK * self.limit)
+                     if side is not None and side[0] == COMPLETE else NO_TABLE
+                     for side in labelled)
 
     def _label(self, values, offset, threshold, restriction, cuts, mode, max_labels,
                deadline, neighbourhoods, max_joins) -> Labelling:
@@ -336,23 +396,28 @@ class ClassPricer:
             suffixes, prefixes = self._completion_tables(values, base, restriction, travel,
                                                          reverse, max_labels, deadline)
 
-        def grow(graph, graph_full, can_end, end_leg, entry_threshold, extend_limit, table):
-            return label_routes(graph, graph_full, self.service, values, allowed, can_end,
-                                end_leg, self.limit, neighbourhoods, cuts.ptr, cuts.index,
-                                cuts.dual, cuts.keep, cuts.dual.size, entry_threshold, mode,
-                                int(max_labels), float(deadline), extend_limit, *table)
+        def grow(graph, graph_full, can_end, end_leg, extend_limit, table):
+            return lambda: label_routes(
+                graph, graph_full, self.service, values, allowed, can_end, end_leg,
+                self.limit, neighbourhoods, cuts.ptr, cuts.index, cuts.dual, cuts.keep,
+                cuts.dual.size, base, mode, int(max_labels), float(deadline), extend_limit,
+                *table)
 
-        status, best, risen, out, forward = grow(travel, self.travel_full,
-                                                 restriction.can_end, self.end_leg, base,
-                                                 half, suffixes)
+        forward_half = grow(travel, self.travel_full, restriction.can_end, self.end_leg, half,
+                            suffixes)
+        if bidirectional:
+            # The second half: suffixes grown from the end on the reversed graph.
+            backward_half = grow(reverse, self.travel_reversed_full, np.isfinite(travel[0]),
+                                 self.travel_full[0], self.limit - half, prefixes)
+            (status, best, risen, out, forward), behind = _halves(forward_half, backward_half,
+                                                                 self.parallel)
+        else:
+            (status, best, risen, out, forward), behind = forward_half(), None
         none = np.zeros(out.size, dtype=np.int64)
         result = Labelling(status, best, out, none, forward[3][out], forward, forward)
-        if not bidirectional or status != COMPLETE:
+        if behind is None:
             return result
-        # The second half: suffixes grown from the end on the reversed graph.
-        status, best_b, risen_b, out_b, backward = grow(
-            reverse, self.travel_reversed_full, np.isfinite(travel[0]), self.travel_full[0],
-            risen, self.limit - half, prefixes)
+        status, best_b, risen_b, out_b, backward = behind
         if status != COMPLETE:
             return Labelling(status, max(best, best_b), out, none, result.profit, forward,
                              backward)

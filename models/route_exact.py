@@ -217,14 +217,16 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
                 incumbent_method: str = "best", incumbent_iterations: int | None = None,
                 max_enumerated_routes: int = 30_000,
                 max_labels: int = 3_000_000, max_nodes: int = 100_000,
-                columns_per_class: int = 40, cuts: bool = True) -> Result:
+                columns_per_class: int = 40, cuts: bool = True, threads: int = 2) -> Result:
     """Prove the optimum of ``instance`` or return the best plan with a valid upper bound.
 
     ``warm_start``: a plan (Plan or list of routes, one per UAV) used as the first incumbent.
     ``time_limit`` in seconds (None: no limit); when it stops the search the status is
     ``time_limit``, when a node or label limit does it is ``feasible``; ``bound`` is a valid
-    upper bound either way. The seed only reaches the incumbent heuristic. Raises EtopError
-    for an infeasible or malformed warm start.
+    upper bound either way. The seed only reaches the incumbent heuristic. ``threads`` 2
+    grows the two halves of each bidirectional labelling in two threads (1: one after the
+    other; the same answers either way). Raises EtopError for an infeasible or malformed
+    warm start.
     """
     if instance.n > MAX_TARGETS:
         raise EtopError(f"exact handles at most {MAX_TARGETS} targets (this instance has "
@@ -280,7 +282,7 @@ def solve_exact(instance: Instance, *, seed: int | None = None,
     if stats["proof"]:
         return finish(OPTIMAL)
 
-    problem = Problem(instance)
+    problem = Problem(instance, threads)
     settings = Settings(max_enumerated_routes, max_labels, max_nodes, columns_per_class, cuts)
 
     def polish(plan: Plan) -> Plan | None:
@@ -348,4 +350,6 @@ SOLVER = Solver(
                            "(status feasible)"),
         "columns_per_class": Param(int, low=1, help="columns added per class and round"),
         "cuts": Param(bool, help="separate subset-row cuts at the root"),
+        "threads": Param(int, low=1, high=2, help="labelling threads: 2 grows the two "
+                         "halves of a bidirectional labelling at once (same answers)"),
     })

@@ -1028,3 +1028,22 @@ def test_an_exact_call_out_of_budget_is_counted_with_its_relaxed_bound(monkeypat
     assert result.stats["relaxed_pricing_calls"] > 0
     assert result.stats["exact_pricing_calls"] >= result.stats["relaxed_pricing_calls"]
     assert chao.best_known("p4.2.s") <= result.bound
+
+
+@pytest.mark.parametrize("name", ["medium-00", "p3.2.p"])
+def test_two_labelling_threads_give_the_same_answers(name: str) -> None:
+    # The two halves of a labelling grow in two threads or one after the other with the
+    # same thresholds: the same routes, so the same plan, bound and work. medium-00 (open
+    # routes) goes through the tree, enumeration and arc fixing; p3.2.p's routes end at an
+    # end point.
+    instance = etop.suite_instance(name)
+    one, two = (etop.solve(instance, "exact", threads=threads) for threads in (1, 2))
+    _check(instance, two)
+
+    def work(result: etop.Result) -> dict:
+        return {key: value for key, value in result.stats.items() if "seconds" not in key}
+
+    assert (one.status, one.reward, one.bound, one.plan) == (two.status, two.reward,
+                                                               two.bound, two.plan)
+    assert work(one) == work(two)
+    assert two.stats["exact_pricing_calls"] > 0
