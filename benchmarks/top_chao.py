@@ -1,6 +1,7 @@
 """The exact solver on the classic TOP benchmark of Chao, Golden & Wasil (sets 1 to 7).
 
-Usage (from the repository root; one thread per run, ``--jobs`` runs at a time)::
+Usage (from the repository root; ``--jobs`` runs at a time, each with the exact solver's two
+labelling threads)::
 
     nice /work/venv/bin/python benchmarks/top_chao.py [--sets 1 2 3] [--instances p1.2.a ...]
         [--time-limit 60] [--jobs 1] [--out results/top_chao.csv] [--redo]
