@@ -244,6 +244,14 @@ class Solver:
         start = time.perf_counter()
         try:
             result = self.function(instance, seed=seed, time_limit=time_limit, **values)
+        except SystemError as exc:
+            # Compiled code that reads the clock in numba's object mode turns the exception a
+            # signal handler raised meanwhile (Ctrl-C's KeyboardInterrupt, SIGTERM's) into a
+            # SystemError: the signal must still stop the caller, not become a failed run.
+            signal = exc.__cause__
+            if isinstance(signal, BaseException) and not isinstance(signal, Exception):
+                raise signal from None
+            raise
         except MemoryError as exc:
             # An allocation this machine refused: the instance or the parameters are too large
             # for it, which only the caller can change.

@@ -383,3 +383,37 @@ def test_a_method_whose_optional_module_is_missing_says_what_to_install(capsys):
         etop.solve(etop.generate("small", 0, num_targets=3), "needs-extra")
     assert _available(["greedy", "needs-extra"]) == ["greedy"]
     assert "needs-extra left out" in capsys.readouterr().err
+
+
+def test_ctrl_c_inside_a_compiled_kernel_stops_the_caller():
+    # numba's object mode (the labelling reads the clock through it) turns the
+    # KeyboardInterrupt raised by the SIGINT handler into a SystemError; the registry
+    # raises the KeyboardInterrupt again, so that a batch stops instead of recording a
+    # failed run and going on.
+    import _thread
+    import threading
+    import time
+
+    import numba
+
+    from etop.models.labelling import now
+
+    @numba.njit
+    def spin(deadline):
+        count = 0
+        while now() < deadline:
+            count += 1
+        return count
+
+    def spinning(instance, *, seed=None, time_limit=None):
+        spin(time.perf_counter() + 30.0)
+        return Result.from_plan(instance, "spinning", None, FEASIBLE)
+
+    spin(time.perf_counter())  # compiled before the clock starts
+    etop.register("spinning", spinning)
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    started = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        etop.solve(etop.generate("small", 0), "spinning")
+    assert time.perf_counter() - started < 10.0
