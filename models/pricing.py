@@ -53,8 +53,8 @@ BIDIRECTIONAL = True
 
 class _SecondThread:
     """A daemon thread that runs the functions given to :meth:`submit`, one at a time: the
-    backward halves of the labellings. A daemon, so that a process stopped mid-solve (a
-    Ctrl-C) does not wait for the half it is growing, as it would for a
+    second labelling of each pair :func:`_halves` runs. A daemon, so that a process stopped
+    mid-solve (a Ctrl-C) does not wait for the labelling it is growing, as it would for a
     ``ThreadPoolExecutor``'s thread."""
 
     def __init__(self) -> None:
@@ -84,17 +84,17 @@ def _second_thread() -> _SecondThread:
 os.register_at_fork(after_in_child=_second_thread.cache_clear)
 
 
-def _halves(forward: Callable[[], tuple], backward: Callable[[], tuple],
+def _halves(first: Callable[[], tuple], second: Callable[[], tuple],
             parallel: bool) -> tuple[tuple, tuple | None]:
-    """The results of the two halves of a labelling, ``backward``'s None unless ``forward``'s
-    is complete (its status first). With ``parallel`` the backward half grows in a second
-    thread meanwhile (the compiled kernel releases the GIL); neither half reads the other's
-    result, so both ways give the same answer."""
+    """The results of two labellings that do not read each other's (the two halves of a
+    bidirectional one, or its two completion tables), ``second``'s None unless ``first``'s
+    is complete (a status first). With ``parallel`` the second grows in a second thread
+    meanwhile (the compiled kernel releases the GIL): the same answer either way."""
     if not parallel:
-        ahead = forward()
-        return ahead, (backward() if ahead[0] == COMPLETE else None)
-    later = _second_thread().submit(backward)
-    ahead = forward()
+        ahead = first()
+        return ahead, (second() if ahead[0] == COMPLETE else None)
+    later = _second_thread().submit(second)
+    ahead = first()
     behind = later.result()
     return ahead, (behind if ahead[0] == COMPLETE else None)
 
@@ -350,8 +350,8 @@ class ClassPricer:
         ``travel`` and its reversal ``reverse``: ``(of the suffixes, of the prefixes)``, each
         from a whole-length ng-route labelling without cuts (cut duals only lower a route's
         value, a longer memory only forbids more; so each bounds the elementary routes'
-        halves with their cuts); ``NO_TABLE`` for one a limit stopped, and for the prefixes
-        of a one-way enumeration."""
+        halves with their cuts); ``NO_TABLE`` for one a limit stopped (the prefixes' too when
+        it stopped the suffixes'), and for the prefixes of a one-way enumeration."""
         cuts = self.no_cuts
 
         def table(graph, graph_full, can_end, end_leg):
