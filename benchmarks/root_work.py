@@ -9,7 +9,10 @@ finds them, so its bounds and proofs move with the machine's speed; this does no
 
 Usage (from the repository root, one process)::
 
-    python benchmarks/root_work.py [--instances p4.3.k,p4.4.t,p4.2.j,p4.3.n]
+    python benchmarks/root_work.py [--instances p4.3.k,p4.4.t,p4.2.j,p4.3.n] [--threads 2]
+
+``--threads`` is the exact solver's ``threads`` (1: the two halves of each labelling one after
+the other; the counts are the same either way, the seconds are not).
 """
 
 from __future__ import annotations
@@ -28,9 +31,9 @@ COLUMNS = (("instance", 9), ("status", 8), ("reward", 6), ("lp", 9), ("root", 9)
            ("enum s", 6), ("total s", 7))
 
 
-def row(name: str, instance: etop.Instance) -> list[str]:
+def row(name: str, instance: etop.Instance, threads: int) -> list[str]:
     """The table's cells for the root of ``instance``, named ``name``."""
-    result = etop.solve(instance, "exact", max_nodes=1)
+    result = etop.solve(instance, "exact", max_nodes=1, threads=threads)
     stats = result.stats
 
     def number(value: float | None, digits: int) -> str:
@@ -49,6 +52,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--instances", default="p4.3.k,p4.4.t,p4.2.j,p4.3.n",
                         help="comma-separated instance names")
+    parser.add_argument("--threads", type=int, choices=(1, 2), default=2,
+                        help="the exact solver's labelling threads")
     args = parser.parse_args()
     names = [name for name in args.instances.split(",") if name]
     if not names:
@@ -60,7 +65,7 @@ def main() -> None:
     get_solver("exact").prepare()
     print(" ".join(f"{title:>{width}}" for title, width in COLUMNS), flush=True)
     for name, instance in instances.items():
-        cells = row(name, instance)
+        cells = row(name, instance, args.threads)
         print(" ".join(f"{cell:>{width}}" for cell, (_, width) in zip(cells, COLUMNS, strict=True)),
               flush=True)
 
