@@ -71,8 +71,17 @@ MAX_CUTS = 150
 #: least CUT_MIN_SECONDS) before the last round's cuts are removed again.
 CUT_TIME_FACTOR = 1.0
 CUT_MIN_SECONDS = 1.0
-#: Rounds of ng-neighbourhood growth at the root.
+#: Rounds of ng-neighbourhood growth at the root ...
 NG_ROUNDS = 10
+#: ... each while routes with a cycle carry at least this share of the LP optimum's route
+#: weight (below it, cut rounds lower the bound faster per second: p4.2.j's third growth
+#: round took 9 s to lower its LP by 0.4, where its cut rounds lowered it by 2.3 in 16 s) ...
+NG_GROWTH_MIN_SHARE = 0.25
+#: ... and, with a time limit, the column generation after them may take this many times the
+#: time spent before them (at least CUT_MIN_SECONDS) before the last round is undone: on long
+#: routes the LP leans on cycles (p7.2.k's root LP after one growth round put 75 % of its
+#: weight on ng-routes with a cycle) and each round removes only the cycles it sees.
+NG_GROWTH_TIME_FACTOR = 3.0
 #: A node is enumerated when its gap ``z_LP - incumbent`` is at most this share of z_LP and
 #: at most half the smallest gap an enumeration already failed at ...
 ENUMERATION_GAP = 0.02
@@ -618,12 +627,16 @@ class BranchAndPrice:
 
     # ---- root-only strengthening ----------------------------------------------------------
     def grow_ng(self, lp: LPSolution) -> bool:
-        """Forbid the cycles of the LP optimum's ng-routes; True if a neighbourhood grew."""
+        """Forbid the cycles of the LP optimum's ng-routes where they carry at least
+        :data:`NG_GROWTH_MIN_SHARE` of its route weight; True if a neighbourhood grew."""
+        support = np.flatnonzero(lp.z > FRACTIONAL)
+        cyclic = support[~np.asarray(self.master.elementary, dtype=np.bool_)[support]]
+        if lp.z[cyclic].sum() < NG_GROWTH_MIN_SHARE * lp.z[support].sum():
+            return False
         grown = False
-        for p in np.flatnonzero(lp.z > FRACTIONAL):
-            if not self.master.elementary[p]:
-                cls, route = self.master.columns[p]
-                grown |= self.problem.pricers[cls].forbid_cycle(route)
+        for p in cyclic:
+            cls, route = self.master.columns[p]
+            grown |= self.problem.pricers[cls].forbid_cycle(route)
         if grown:  # the routes the grown neighbourhoods forbid leave the master
             for p, (cls, route) in enumerate(self.master.columns):
                 if (not self.master.elementary[p]
@@ -642,20 +655,21 @@ class BranchAndPrice:
         self.stats["cuts"] = len(self.master.triples)
         return len(cuts)
 
-    def strengthening_budget(self) -> float:
-        """Seconds the column generation after ng growth (and, again, after cuts) may take:
-        as long as everything before it, at least CUT_MIN_SECONDS; unlimited without a time
-        limit, so that the solver stays deterministic. (Grown neighbourhoods and cut duals
-        weaken the dominance: the pricing can become much slower.)"""
+    def strengthening_budget(self, factor: float) -> float:
+        """Seconds the column generation after ng growth rounds (``factor``
+        :data:`NG_GROWTH_TIME_FACTOR`) or after cut rounds (:data:`CUT_TIME_FACTOR`) may take
+        in all: ``factor`` times everything before them, at least CUT_MIN_SECONDS; unlimited
+        without a time limit, so that the solver stays deterministic. (Grown neighbourhoods
+        and cut duals weaken the dominance: the pricing can become much slower.)"""
         if self.clock.limit is None:
             return math.inf
-        return max(CUT_MIN_SECONDS, CUT_TIME_FACTOR * self.clock.elapsed())
+        return max(CUT_MIN_SECONDS, factor * self.clock.elapsed())
 
     def forbid_cycles(self, node: Node, result: NodeResult) -> NodeResult | None:
         """While the node's LP optimum uses ng-routes with cycles, grow the neighbourhoods
         along them and solve the LP again (at most :data:`NG_ROUNDS` times, within the same
         time budget as the cuts: a round that runs over is undone)."""
-        budget = self.strengthening_budget()
+        budget = self.strengthening_budget(NG_GROWTH_TIME_FACTOR)
         for _ in range(NG_ROUNDS):
             saved = ([pricer.ng.copy() for pricer in self.problem.pricers],
                      [pricer.ng_size.copy() for pricer in self.problem.pricers],
@@ -685,7 +699,7 @@ class BranchAndPrice:
         if not self.settings.cuts:
             return result
         self.clock.phase("root_column_generation")
-        budget = self.strengthening_budget()
+        budget = self.strengthening_budget(CUT_TIME_FACTOR)
         for _ in range(CUT_ROUNDS):
             if not result.converged or self.rounded(result.bound) < self.cutoff():
                 break
