@@ -9,8 +9,8 @@ decisions (:mod:`.branching`). This module ties them together:
   prices it used (:meth:`.master.RouteMaster.lagrangian_bound`) may prune the node early.
   At the root the prices are smoothed towards those of the best bound so far.
 * At the root, cycles of the ng-routes in the LP optimum grow the ng-neighbourhoods (for
-  the rest of the solve) and violated subset-row cuts are added, both followed by more
-  column generation.
+  the rest of the solve, while they carry a good share of its weight) and violated
+  subset-row cuts are added, both followed by more column generation.
 * Once the root's LP is solved, reduced-cost arc fixing removes from every class's graph the
   arcs no route of a better plan can use (at the root's prices; again whenever the incumbent
   improves), and the columns that use them.
@@ -667,8 +667,10 @@ class BranchAndPrice:
 
     def forbid_cycles(self, node: Node, result: NodeResult) -> NodeResult | None:
         """While the node's LP optimum uses ng-routes with cycles, grow the neighbourhoods
-        along them and solve the LP again (at most :data:`NG_ROUNDS` times, within the same
-        time budget as the cuts: a round that runs over is undone)."""
+        along them and solve the LP again (at most :data:`NG_ROUNDS` times, while cycles
+        carry :data:`NG_GROWTH_MIN_SHARE` of its weight, within a budget of
+        :data:`NG_GROWTH_TIME_FACTOR` times the time before: a round that runs over is
+        undone)."""
         budget = self.strengthening_budget(NG_GROWTH_TIME_FACTOR)
         for _ in range(NG_ROUNDS):
             saved = ([pricer.ng.copy() for pricer in self.problem.pricers],
