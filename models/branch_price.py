@@ -73,9 +73,9 @@ CUT_TIME_FACTOR = 1.0
 CUT_MIN_SECONDS = 1.0
 #: Rounds of ng-neighbourhood growth at the root ...
 NG_ROUNDS = 10
-#: ... each while routes with a cycle carry at least this share of the LP optimum's route
-#: weight (below it, cut rounds lower the bound faster per second: p4.2.j's third growth
-#: round took 9 s to lower its LP by 0.4, where its cut rounds lowered it by 2.3 in 16 s) ...
+#: ... with a time limit each while routes with a cycle carry at least this share of the LP
+#: optimum's route weight (below it, cut rounds lower the bound faster per second: p4.2.j's
+#: third growth round took 9 s to lower its LP by 0.4, its cut rounds 2.3 in 16 s) ...
 NG_GROWTH_MIN_SHARE = 0.25
 #: ... and, with a time limit, the column generation after them may take this many times the
 #: time spent before them (at least CUT_MIN_SECONDS) before the last round is undone: on long
@@ -627,12 +627,14 @@ class BranchAndPrice:
 
     # ---- root-only strengthening ----------------------------------------------------------
     def grow_ng(self, lp: LPSolution) -> bool:
-        """Forbid the cycles of the LP optimum's ng-routes where they carry at least
-        :data:`NG_GROWTH_MIN_SHARE` of its route weight; True if a neighbourhood grew."""
+        """Forbid the cycles of the LP optimum's ng-routes (with a time limit only where
+        they carry at least :data:`NG_GROWTH_MIN_SHARE` of its route weight); True if a
+        neighbourhood grew."""
         support = np.flatnonzero(lp.z > FRACTIONAL)
         cyclic = support[~np.asarray(self.master.elementary, dtype=np.bool_)[support]]
-        if lp.z[cyclic].sum() < NG_GROWTH_MIN_SHARE * lp.z[support].sum():
-            return False
+        if (self.clock.limit is not None
+                and lp.z[cyclic].sum() < NG_GROWTH_MIN_SHARE * lp.z[support].sum()):
+            return False  # (without a time limit growth goes on: the LP over elementary routes)
         grown = False
         for p in cyclic:
             cls, route = self.master.columns[p]
