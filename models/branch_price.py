@@ -669,8 +669,8 @@ class BranchAndPrice:
 
     def forbid_cycles(self, node: Node, result: NodeResult) -> NodeResult | None:
         """While the node's LP optimum uses ng-routes with cycles, grow the neighbourhoods
-        along them and solve the LP again (at most :data:`NG_ROUNDS` times, while cycles
-        carry :data:`NG_GROWTH_MIN_SHARE` of its weight, within a budget of
+        along them and solve the LP again (at most :data:`NG_ROUNDS` times; with a time
+        limit while cycles carry :data:`NG_GROWTH_MIN_SHARE` of its weight, within a budget of
         :data:`NG_GROWTH_TIME_FACTOR` times the time before: a round that runs over is
         undone)."""
         budget = self.strengthening_budget(NG_GROWTH_TIME_FACTOR)
